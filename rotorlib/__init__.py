@@ -1,0 +1,20 @@
+"""rotorlib: finite element rotordynamics with a non-ideal energy source.
+
+`import rotorlib as rl` gives the model (`load_rotor`, `Rotor` and its parts), the verbs
+(`assemble`, `campbell`, `critical_speeds`, `run_up`, `spectrogram`), the methods (`HHT`, `RK45`,
+`RK4`), the ideal source `PrescribedSpeed`, and `save` / `open` for result datasets.
+Importing it changes no global state (no matplotlib, no numba compilation).
+"""
+
+from ._version import __version__
+from .errors import RotorFileError, SolverError
+from .fem import Assembly, assemble
+from .model import (DOFS, Bearing, Coupling, Damping, Disk, Load, Material, Motor, Rotor, ShaftSegment,
+                    Unbalance)
+from .rotorfile import load_rotor, rotor_from_dict
+
+__all__ = [
+    "__version__", "DOFS", "Assembly", "Bearing", "Coupling", "Damping", "Disk", "Load", "Material", "Motor",
+    "Rotor", "RotorFileError", "ShaftSegment", "SolverError", "Unbalance", "assemble", "load_rotor",
+    "rotor_from_dict",
+]
