@@ -12,9 +12,12 @@ from .fem import Assembly, assemble
 from .model import (DOFS, Bearing, Coupling, Damping, Disk, Load, Material, Motor, Rotor, ShaftSegment,
                     Unbalance)
 from .rotorfile import load_rotor, rotor_from_dict
+from .timefreq import order_map, spectrogram, track_components
+from .transient import HHT, RK4, RK45, FreeSpin, PrescribedSpeed, run_up
 
 __all__ = [
     "__version__", "DOFS", "Assembly", "Bearing", "Coupling", "Damping", "Disk", "Load", "Material", "Motor",
     "Rotor", "RotorFileError", "ShaftSegment", "SolverError", "Unbalance", "assemble", "load_rotor",
-    "rotor_from_dict",
+    "rotor_from_dict", "HHT", "RK4", "RK45", "FreeSpin", "PrescribedSpeed", "run_up", "spectrogram",
+    "order_map", "track_components",
 ]

@@ -1,0 +1,3 @@
+"""Transient run-ups with the rotation angle as an unknown: the non-ideal energy source."""
+from .methods import HHT, RK4, RK45, FreeSpin, PrescribedSpeed
+from .run_up import run_up

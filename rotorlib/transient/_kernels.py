@@ -1,0 +1,675 @@
+"""numba kernels of the run-up: residual and Jacobian of the non-linear model, band LU, the HHT-α and
+Runge–Kutta steppers, energies.
+
+Coordinates. The state holds, per node, (u, v, w, θx, θy, ψ) where ψ_i = θz_i − φ is the twist of node
+i relative to the motor node m, except at the motor node's θz slot, which holds φ, the motor node's
+whole rotation. So twists (~1e-7 rad) never ride on φ (~1e4 rad). Residuals and Jacobians are written
+in physical DOFs; a physical increment maps back with Δφ = Δθz_m, Δψ_i = Δθz_i − Δθz_m.
+
+`model` is a tuple (M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z):
+band matrices (LAPACK layout, ab[kl + i − j, j]), the gyroscopic blocks (rows (nb, 4), cols (nb, 4),
+θz index (nb,), B (nb, 4, 4): the trilinear kinetic energy Σ θ̇z δ̇[rows]·B δ[cols]), the weight
+vector, the unbalances (nu, 4: node, mass, eccentricity, phase), the drive parameters and a table.
+
+drive = [code, motor node, p0, p1, load node, viscous, quadratic, gravity, alpha]
+code: 0 linear motor T = p0 (1 − Ω/p1); 1 ramp T = p0 + p1 t; 2 table T(Ω) from (tab_x, tab_y);
+3 prescribed speed Ω(t) from (tab_x = time, tab_y = speed, tab_z = angle at the knots); 4 no source.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+OK, NEWTON_FAILED, NOT_FINITE, SINGULAR, STEP_TOO_SMALL = 0, 1, 2, 3, 4
+
+
+# --------------------------------------------------------------------------------------------------
+# band algebra
+@nb.njit(cache=True)
+def band_matvec(ab, kl, x, out):
+    """out += A x for A in band storage."""
+    n = x.shape[0]
+    for j in range(n):
+        xj = x[j]
+        if xj != 0.0:
+            lo = max(0, j - kl)
+            hi = min(n - 1, j + kl)
+            for i in range(lo, hi + 1):
+                out[i] += ab[kl + i - j, j] * xj
+
+
+@nb.njit(cache=True)
+def band_lu(ab, kl):
+    """In-place LU without pivoting (the Jacobians are dominated by a positive definite mass term).
+
+    Returns the smallest |pivot| relative to the largest diagonal entry (0 when singular)."""
+    n = ab.shape[1]
+    dmax = 0.0
+    for j in range(n):
+        dmax = max(dmax, abs(ab[kl, j]))
+    if dmax == 0.0:
+        return 0.0
+    pmin = np.inf
+    for k in range(n):
+        piv = ab[kl, k]
+        pmin = min(pmin, abs(piv))
+        if piv == 0.0:
+            return 0.0
+        hi = min(n - 1, k + kl)
+        for i in range(k + 1, hi + 1):
+            lik = ab[kl + i - k, k] / piv
+            ab[kl + i - k, k] = lik
+            if lik != 0.0:
+                for j in range(k + 1, hi + 1):
+                    ab[kl + i - j, j] -= lik * ab[kl + k - j, j]
+    return pmin / dmax
+
+
+@nb.njit(cache=True)
+def band_solve(lu, kl, b):
+    """Solve (LU) x = b in place for a factor from band_lu."""
+    n = b.shape[0]
+    for k in range(n):
+        bk = b[k]
+        if bk != 0.0:
+            for i in range(k + 1, min(n - 1, k + kl) + 1):
+                b[i] -= lu[kl + i - k, k] * bk
+    for k in range(n - 1, -1, -1):
+        b[k] /= lu[kl, k]
+        bk = b[k]
+        if bk != 0.0:
+            for i in range(max(0, k - kl), k):
+                b[i] -= lu[kl + i - k, k] * bk
+
+
+@nb.njit(cache=True)
+def _jadd(jac, kl, i, j, v):
+    jac[kl + i - j, j] += v
+
+
+# --------------------------------------------------------------------------------------------------
+# the source
+@nb.njit(cache=True)
+def _interp(x, xs, ys):
+    n = xs.shape[0]
+    if x <= xs[0]:
+        return ys[0], 0.0
+    if x >= xs[n - 1]:
+        return ys[n - 1], 0.0
+    k = np.searchsorted(xs, x) - 1
+    slope = (ys[k + 1] - ys[k]) / (xs[k + 1] - xs[k])
+    return ys[k] + slope * (x - xs[k]), slope
+
+
+@nb.njit(cache=True)
+def source_torque(t, speed, drive, tab_x, tab_y):
+    """Driving torque [N·m] and its derivative with respect to the speed."""
+    code = int(drive[0])
+    if code == 0:
+        return drive[2] * (1.0 - speed / drive[3]), -drive[2] / drive[3]
+    if code == 1:
+        return drive[2] + drive[3] * t, 0.0
+    if code == 2:
+        return _interp(speed, tab_x, tab_y)
+    return 0.0, 0.0
+
+
+@nb.njit(cache=True)
+def prescribed_motion(t, tab_x, tab_y, tab_z):
+    """Angle [rad], speed [rad/s] and acceleration [rad/s²] of a piecewise-linear speed profile."""
+    n = tab_x.shape[0]
+    if t <= tab_x[0]:
+        return tab_z[0] + tab_y[0] * (t - tab_x[0]), tab_y[0], 0.0
+    if t >= tab_x[n - 1]:
+        return tab_z[n - 1] + tab_y[n - 1] * (t - tab_x[n - 1]), tab_y[n - 1], 0.0
+    k = np.searchsorted(tab_x, t) - 1
+    acc = (tab_y[k + 1] - tab_y[k]) / (tab_x[k + 1] - tab_x[k])
+    tau = t - tab_x[k]
+    return tab_z[k] + tab_y[k] * tau + 0.5 * acc * tau * tau, tab_y[k] + acc * tau, acc
+
+
+@nb.njit(cache=True)
+def load_torque(speed, drive):
+    """Resisting torque [N·m] and its derivative with respect to the speed."""
+    return drive[5] * speed + drive[6] * speed * abs(speed), drive[5] + 2.0 * drive[6] * abs(speed)
+
+
+# --------------------------------------------------------------------------------------------------
+# coordinates
+@nb.njit(cache=True)
+def physical(xq, vq, aq, m, xs, vs, vp, ap, theta):
+    """Twist coordinates (motor slot 0) xs, vs; physical velocities, accelerations and angles."""
+    n = xq.shape[0]
+    nn = n // 6
+    im = 6 * m + 5
+    phi, phid, phidd = xq[im], vq[im], aq[im]
+    for i in range(n):
+        xs[i] = xq[i]
+        vs[i] = vq[i]
+        vp[i] = vq[i]
+        ap[i] = aq[i]
+    xs[im] = 0.0
+    vs[im] = 0.0
+    for k in range(nn):
+        i = 6 * k + 5
+        if k == m:
+            theta[k] = phi
+        else:
+            theta[k] = phi + xq[i]
+            vp[i] += phid
+            ap[i] += phidd
+
+
+# --------------------------------------------------------------------------------------------------
+# residual and Jacobian
+@nb.njit(cache=True)
+def static_forces(t, xq, vq, model, xs, vs, vp, theta, out):
+    """out += f(t, x, v): damping, stiffness, weight, unbalance weight torque, source and load torques.
+
+    The source torque enters with a minus sign (it is on the right-hand side); returns it [N·m]."""
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z = model
+    n = xq.shape[0]
+    band_matvec(C, kl, vs, out)
+    band_matvec(K, kl, xs, out)
+    for i in range(n):
+        out[i] -= f_grav[i]
+    g = drive[7]
+    for k in range(unb.shape[0]):
+        node = int(unb[k, 0])
+        mu, e, ph = unb[k, 1], unb[k, 2], unb[k, 3]
+        out[6 * node + 5] += mu * g * e * np.cos(theta[node] + ph)
+    m = int(drive[1])
+    im = 6 * m + 5
+    torque, _ = source_torque(t, vp[im], drive, tab_x, tab_y)
+    out[im] -= torque
+    ld = int(drive[4])
+    tl, _ = load_torque(vp[6 * ld + 5], drive)
+    out[6 * ld + 5] += tl
+    return torque
+
+
+@nb.njit(cache=True)
+def inertial_forces(xq, vq, aq, model, vp, ap, theta, out, jac, ca, cv, cx, want_jac):
+    """out += M0 a + the gyroscopic and unbalance inertia terms; their Jacobian into jac if asked."""
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z = model
+    band_matvec(M0, kl, ap, out)
+    if want_jac and ca != 0.0:
+        for r in range(2 * kl + 1):
+            for j in range(M0.shape[1]):
+                jac[r, j] += ca * M0[r, j]
+    bd = np.empty(4)
+    bv = np.empty(4)
+    btv = np.empty(4)
+    bta = np.empty(4)
+    for b in range(g_rows.shape[0]):
+        tz = g_tz[b]
+        wz = vp[tz]
+        az = ap[tz]
+        B = g_b[b]
+        for r in range(4):
+            s1 = 0.0
+            s2 = 0.0
+            s3 = 0.0
+            s4 = 0.0
+            for c in range(4):
+                s1 += B[r, c] * xq[g_cols[b, c]]
+                s2 += B[r, c] * vq[g_cols[b, c]]
+                s3 += B[c, r] * vq[g_rows[b, c]]
+                s4 += B[c, r] * aq[g_rows[b, c]]
+            bd[r] = s1    # (B δ)_r
+            bv[r] = s2    # (B δ̇)_r
+            btv[r] = s3   # (Bᵀ δ̇)_c
+            bta[r] = s4   # (Bᵀ δ̈)_c
+        etz = 0.0
+        for r in range(4):
+            out[g_rows[b, r]] += az * bd[r] + wz * bv[r]
+            out[g_cols[b, r]] -= wz * btv[r]
+            etz += aq[g_rows[b, r]] * bd[r] + vq[g_rows[b, r]] * bv[r]
+        out[tz] += etz
+        if want_jac:
+            for r in range(4):
+                i = g_rows[b, r]
+                j = g_cols[b, r]
+                _jadd(jac, kl, i, tz, ca * bd[r] + cv * bv[r])
+                _jadd(jac, kl, tz, i, ca * bd[r] + cv * bv[r])
+                _jadd(jac, kl, j, tz, -cv * btv[r])
+                _jadd(jac, kl, tz, j, cv * btv[r] + cx * bta[r])
+                for c in range(4):
+                    jj = g_cols[b, c]
+                    ii = g_rows[b, c]
+                    _jadd(jac, kl, i, jj, (cv * wz + cx * az) * B[r, c])
+                    _jadd(jac, kl, j, ii, -cv * wz * B[c, r])
+    for k in range(unb.shape[0]):
+        node = int(unb[k, 0])
+        mu, e, ph = unb[k, 1], unb[k, 2], unb[k, 3]
+        iu, iv, it = 6 * node, 6 * node + 1, 6 * node + 5
+        th = theta[node] + ph
+        s = np.sin(th)
+        c = np.cos(th)
+        w = vp[it]
+        a = ap[it]
+        me = mu * e
+        out[iu] -= me * (a * s + w * w * c)
+        out[iv] -= me * (-a * c + w * w * s)
+        out[it] -= me * (ap[iu] * s - ap[iv] * c)
+        if want_jac:
+            _jadd(jac, kl, iu, it, -ca * me * s - cv * 2.0 * me * w * c - cx * me * (a * c - w * w * s))
+            _jadd(jac, kl, iv, it, ca * me * c - cv * 2.0 * me * w * s - cx * me * (a * s + w * w * c))
+            _jadd(jac, kl, it, iu, -ca * me * s)
+            _jadd(jac, kl, it, iv, ca * me * c)
+            _jadd(jac, kl, it, it, -cx * me * (ap[iu] * c + ap[iv] * s))
+
+
+@nb.njit(cache=True)
+def static_jacobian(t, vp, theta, model, jac, cv, cx, weight):
+    """jac += weight (cv ∂f/∂v + cx ∂f/∂x) of static_forces."""
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z = model
+    rows = jac.shape[0]
+    n = jac.shape[1]
+    for r in range(2 * kl + 1):
+        for j in range(n):
+            jac[r, j] += weight * (cv * C[r, j] + cx * K[r, j])
+    g = drive[7]
+    for k in range(unb.shape[0]):
+        node = int(unb[k, 0])
+        mu, e, ph = unb[k, 1], unb[k, 2], unb[k, 3]
+        it = 6 * node + 5
+        _jadd(jac, kl, it, it, -weight * cx * mu * g * e * np.sin(theta[node] + ph))
+    m = int(drive[1])
+    im = 6 * m + 5
+    _, dtdw = source_torque(t, vp[im], drive, tab_x, tab_y)
+    _jadd(jac, kl, im, im, -weight * cv * dtdw)
+    ld = int(drive[4])
+    _, dldw = load_torque(vp[6 * ld + 5], drive)
+    _jadd(jac, kl, 6 * ld + 5, 6 * ld + 5, weight * cv * dldw)
+    return rows
+
+
+@nb.njit(cache=True)
+def to_state_increment(dphys, m):
+    """Map a physical increment to the state coordinates (Δφ = Δθz_m, Δψ_i = Δθz_i − Δθz_m)."""
+    n = dphys.shape[0]
+    im = 6 * m + 5
+    dm = dphys[im]
+    for k in range(n // 6):
+        i = 6 * k + 5
+        if i != im:
+            dphys[i] -= dm
+
+
+# --------------------------------------------------------------------------------------------------
+# energies
+@nb.njit(cache=True)
+def energies(xq, vq, model, out):
+    """out[:] = kinetic, strain, weight potential energy [J] and the dissipation and input powers [W]."""
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z = model
+    n = xq.shape[0]
+    m = int(drive[1])
+    xs = np.empty(n)
+    vs = np.empty(n)
+    vp = np.empty(n)
+    ap = np.empty(n)
+    theta = np.empty(n // 6)
+    zero = np.zeros(n)
+    physical(xq, vq, zero, m, xs, vs, vp, ap, theta)
+    tmp = np.zeros(n)
+    band_matvec(M0, kl, vp, tmp)
+    kin = 0.5 * np.dot(vp, tmp)
+    for b in range(g_rows.shape[0]):
+        wz = vp[g_tz[b]]
+        B = g_b[b]
+        for r in range(4):
+            s = 0.0
+            for c in range(4):
+                s += B[r, c] * xq[g_cols[b, c]]
+            kin += wz * vq[g_rows[b, r]] * s
+    g = drive[7]
+    pot = 0.0
+    for i in range(n):
+        pot -= f_grav[i] * xs[i]
+    for k in range(unb.shape[0]):
+        node = int(unb[k, 0])
+        mu, e, ph = unb[k, 1], unb[k, 2], unb[k, 3]
+        th = theta[node] + ph
+        w = vp[6 * node + 5]
+        kin += mu * e * w * (-np.sin(th) * vq[6 * node] + np.cos(th) * vq[6 * node + 1])
+        pot += mu * g * e * np.sin(th)
+    tmp[:] = 0.0
+    band_matvec(K, kl, xs, tmp)
+    strain = 0.5 * np.dot(xs, tmp)
+    tmp[:] = 0.0
+    band_matvec(C, kl, vs, tmp)
+    dissipation = np.dot(vs, tmp)
+    out[0] = kin
+    out[1] = strain
+    out[2] = pot
+    out[3] = dissipation
+
+
+@nb.njit(cache=True)
+def dissipation_power(vs, C, kl, tmp):
+    """vsᵀ C vs [W] for twist-coordinate velocities vs."""
+    tmp[:] = 0.0
+    band_matvec(C, kl, vs, tmp)
+    return np.dot(vs, tmp)
+
+
+# --------------------------------------------------------------------------------------------------
+# HHT-α
+@nb.njit(cache=True)
+def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_every_iter,
+            save_every, step_count, save_index, out_x, out_v, out_torque, out_energy, out_time,
+            acc_work, fprev, torque_prev):
+    """Integrate from t to t_stop with fixed steps dt (HHT-α, Newton on the full residual).
+
+    Saves every `save_every` steps (counted by step_count) into the out_* arrays at save_index.
+    Returns (status, t, step_count, save_index, iterations); acc_work = [input work, dissipated],
+    fprev = α-part of the previous step's forces, torque_prev = [source torque of the last step]."""
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z = model
+    n = x.shape[0]
+    m = int(drive[1])
+    im = 6 * m + 5
+    ld = int(drive[4])
+    prescribed = int(drive[0]) == 3
+    beta = 0.25 * (1.0 - alpha) ** 2
+    gamma = 0.5 - alpha
+    xs = np.empty(n)
+    vs = np.empty(n)
+    vp = np.empty(n)
+    ap = np.empty(n)
+    theta = np.empty(n // 6)
+    res = np.empty(n)
+    jac = np.empty((2 * kl + 1, n))
+    xt = np.empty(n)
+    vt = np.empty(n)
+    xn = np.empty(n)
+    vn = np.empty(n)
+    en = np.empty(4)
+    stat = np.zeros(n)
+    tmp = np.zeros(n)
+    anew = np.empty(n)
+    total_iter = 0
+    nsave = out_time.shape[0]
+    # powers at the start of the step, for the trapezoidal work and dissipation integrals
+    physical(x, v, a, m, xs, vs, vp, ap, theta)
+    p_diss0 = dissipation_power(vs, C, kl, tmp)
+    p_in0 = torque_prev[0] * vp[im] - load_torque(vp[6 * ld + 5], drive)[0] * vp[6 * ld + 5]
+    while t < t_stop - 1e-12 * dt:
+        h = dt
+        t1 = t + h
+        for i in range(n):
+            xt[i] = x[i] + h * v[i] + h * h * (0.5 - beta) * a[i]
+            vt[i] = v[i] + h * (1.0 - gamma) * a[i]
+            xn[i] = xt[i] + beta * h * h * a[i]
+            vn[i] = vt[i] + gamma * h * a[i]
+        for i in range(n):
+            anew[i] = a[i]
+        if prescribed:
+            pa, pv, pacc = prescribed_motion(t1, tab_x, tab_y, tab_z)
+            xn[im] = pa
+            vn[im] = pv
+            anew[im] = pacc
+        converged = False
+        torque = 0.0
+        for it in range(max_iter):
+            total_iter += 1
+            physical(xn, vn, anew, m, xs, vs, vp, ap, theta)
+            want = it == 0 or jac_every_iter
+            if want:
+                jac[:, :] = 0.0
+            for i in range(n):
+                res[i] = fprev[i]
+            inertial_forces(xn, vn, anew, model, vp, ap, theta, res, jac, 1.0, gamma * h, beta * h * h, want)
+            stat[:] = 0.0
+            torque = static_forces(t1, xn, vn, model, xs, vs, vp, theta, stat)
+            for i in range(n):
+                res[i] += (1.0 + alpha) * stat[i]
+            if prescribed:
+                # the torque the ideal source must supply: the residual of its own equation
+                torque = res[im] / (1.0 + alpha)
+                res[im] = 0.0
+            if want:
+                static_jacobian(t1, vp, theta, model, jac, gamma * h, beta * h * h, 1.0 + alpha)
+                if prescribed:
+                    for j in range(max(0, im - kl), min(n - 1, im + kl) + 1):
+                        jac[kl + im - j, j] = 0.0
+                    jac[kl, im] = 1.0
+                if band_lu(jac, kl) < 1e-14:
+                    return SINGULAR, t, step_count, save_index, total_iter
+            for i in range(n):
+                res[i] = -res[i]
+            band_solve(jac, kl, res)
+            to_state_increment(res, m)
+            dmax = 0.0
+            for i in range(n):
+                da = res[i]
+                if not np.isfinite(da):
+                    return NOT_FINITE, t, step_count, save_index, total_iter
+                anew[i] += da
+                xn[i] += beta * h * h * da
+                vn[i] += gamma * h * da
+                dmax = max(dmax, abs(beta * h * h * da))
+            if dmax <= newton_tol:
+                converged = True
+                break
+        if not converged:
+            return NEWTON_FAILED, t, step_count, save_index, total_iter
+        # accept the step
+        for i in range(n):
+            x[i] = xn[i]
+            v[i] = vn[i]
+            a[i] = anew[i]
+        physical(x, v, a, m, xs, vs, vp, ap, theta)
+        stat[:] = 0.0
+        tq = static_forces(t1, x, v, model, xs, vs, vp, theta, stat)
+        if prescribed:
+            stat[im] -= torque   # the ideal source's torque acts as a source torque
+        else:
+            torque = tq
+        for i in range(n):
+            fprev[i] = -alpha * stat[i]
+        torque_prev[0] = torque
+        p_diss1 = dissipation_power(vs, C, kl, tmp)
+        p_in1 = torque * vp[im] - load_torque(vp[6 * ld + 5], drive)[0] * vp[6 * ld + 5]
+        acc_work[0] += 0.5 * h * (p_in0 + p_in1)
+        acc_work[1] += 0.5 * h * (p_diss0 + p_diss1)
+        p_in0 = p_in1
+        p_diss0 = p_diss1
+        t = t1
+        step_count += 1
+        if step_count % save_every == 0 and save_index < nsave:
+            energies(x, v, model, en)
+            out_time[save_index] = t
+            out_x[save_index, :] = x
+            out_v[save_index, :] = v
+            out_torque[save_index] = torque
+            out_energy[save_index, 0] = en[0]
+            out_energy[save_index, 1] = en[1]
+            out_energy[save_index, 2] = en[2]
+            out_energy[save_index, 3] = acc_work[1]
+            out_energy[save_index, 4] = acc_work[0]
+            save_index += 1
+    return OK, t, step_count, save_index, total_iter
+
+
+@nb.njit(cache=True)
+def initial_acceleration(model, t, x, v, out_a):
+    """Solve the equations of motion for the acceleration at a state; returns (status, source torque)."""
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z = model
+    n = x.shape[0]
+    m = int(drive[1])
+    im = 6 * m + 5
+    prescribed = int(drive[0]) == 3
+    xs = np.empty(n)
+    vs = np.empty(n)
+    vp = np.empty(n)
+    ap = np.empty(n)
+    theta = np.empty(n // 6)
+    jac = np.zeros((2 * kl + 1, n))
+    res = np.zeros(n)
+    a0 = np.zeros(n)
+    if prescribed:
+        _, _, a0[im] = prescribed_motion(t, tab_x, tab_y, tab_z)
+    physical(x, v, a0, m, xs, vs, vp, ap, theta)
+    inertial_forces(x, v, a0, model, vp, ap, theta, res, jac, 1.0, 0.0, 0.0, True)
+    torque = static_forces(t, x, v, model, xs, vs, vp, theta, res)
+    if prescribed:
+        torque = res[im]
+        res[im] = 0.0
+        for j in range(max(0, im - kl), min(n - 1, im + kl) + 1):
+            jac[kl + im - j, j] = 0.0
+        jac[kl, im] = 1.0
+    if band_lu(jac, kl) < 1e-14:
+        return SINGULAR, 0.0
+    for i in range(n):
+        res[i] = -res[i]
+    band_solve(jac, kl, res)
+    to_state_increment(res, m)
+    for i in range(n):
+        out_a[i] = a0[i] + res[i]
+    if prescribed:
+        # with the acceleration known, the torque the source supplies (mass terms included)
+        physical(x, v, out_a, m, xs, vs, vp, ap, theta)
+        r2 = np.zeros(n)
+        inertial_forces(x, v, out_a, model, vp, ap, theta, r2, jac, 0.0, 0.0, 0.0, False)
+        static_forces(t, x, v, model, xs, vs, vp, theta, r2)
+        torque = r2[im]
+    return OK, torque
+
+
+# --------------------------------------------------------------------------------------------------
+# explicit Runge–Kutta
+@nb.njit(cache=True)
+def rhs(model, t, y, dy, work):
+    """dy/dt of y = (x, v, W, D): a from M(x) a = −(forces); returns status. work = [source torque]."""
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z = model
+    n = (y.shape[0] - 2) // 2
+    x = y[:n]
+    v = y[n:2 * n]
+    a = np.empty(n)
+    status, torque = initial_acceleration(model, t, x, v, a)
+    if status != OK:
+        return status
+    m = int(drive[1])
+    im = 6 * m + 5
+    ld = int(drive[4])
+    xs = np.empty(n)
+    vs = np.empty(n)
+    vp = np.empty(n)
+    ap = np.empty(n)
+    theta = np.empty(n // 6)
+    physical(x, v, a, m, xs, vs, vp, ap, theta)
+    tmp = np.zeros(n)
+    band_matvec(C, kl, vs, tmp)
+    for i in range(n):
+        dy[i] = v[i]
+        dy[n + i] = a[i]
+    wl = vp[6 * ld + 5]
+    dy[2 * n] = torque * vp[im] - load_torque(wl, drive)[0] * wl
+    dy[2 * n + 1] = np.dot(vs, tmp)
+    work[0] = torque
+    return OK
+
+
+# Dormand & Prince (1980) RK5(4)7M tableau.
+_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
+_A = np.array([
+    [0, 0, 0, 0, 0, 0],
+    [1 / 5, 0, 0, 0, 0, 0],
+    [3 / 40, 9 / 40, 0, 0, 0, 0],
+    [44 / 45, -56 / 15, 32 / 9, 0, 0, 0],
+    [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0, 0],
+    [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0],
+    [35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84]])
+_B5 = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0])
+_B4 = np.array([5179 / 57600, 0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100, 1 / 40])
+# Classical RK4.
+_C4 = np.array([0.0, 0.5, 0.5, 1.0])
+_A4 = np.array([[0.0, 0, 0], [0.5, 0, 0], [0, 0.5, 0], [0, 0, 1.0]])
+_B4C = np.array([1 / 6, 1 / 3, 1 / 3, 1 / 6])
+
+
+@nb.njit(cache=True)
+def rk_run(model, y, t, t_stop, h, rtol, atol, adaptive, classic4, h_min, save_dt, next_save,
+           save_index, out_x, out_v, out_torque, out_energy, out_time, counters, ctab, atab, b5, b4):
+    """Integrate y = (x, v, W, D) from t to t_stop with DP5(4) (adaptive or fixed step) or RK4.
+
+    Steps are shortened to land on the save times. Returns (status, t, h, next_save, save_index);
+    counters = [steps, rejected, rhs evaluations]."""
+    ny = y.shape[0]
+    n = (ny - 2) // 2
+    stages = ctab.shape[0]
+    k = np.empty((stages, ny))
+    ytmp = np.empty(ny)
+    ynew = np.empty(ny)
+    work = np.zeros(1)
+    en = np.empty(4)
+    nsave = out_time.shape[0]
+    while t < t_stop - 1e-12 * max(h, 1e-300):
+        hs = min(h, next_save - t, t_stop - t)
+        hit_save = hs >= next_save - t - 1e-12 * save_dt
+        st = rhs(model, t, y, k[0], work)
+        counters[2] += 1
+        if st != OK:
+            return st, t, h, next_save, save_index
+        for s in range(1, stages):
+            for i in range(ny):
+                acc = 0.0
+                for r in range(s):
+                    acc += atab[s, r] * k[r, i]
+                ytmp[i] = y[i] + hs * acc
+            st = rhs(model, t + ctab[s] * hs, ytmp, k[s], work)
+            counters[2] += 1
+            if st != OK:
+                return st, t, h, next_save, save_index
+        for i in range(ny):
+            acc = 0.0
+            for s in range(stages):
+                acc += b5[s] * k[s, i]
+            ynew[i] = y[i] + hs * acc
+        if adaptive and not classic4:
+            err = 0.0
+            for i in range(ny):
+                e = 0.0
+                for s in range(stages):
+                    e += (b5[s] - b4[s]) * k[s, i]
+                sc = atol + rtol * max(abs(y[i]), abs(ynew[i]))
+                # the motor angle grows without bound: its error is judged on its increment
+                err = max(err, abs(hs * e) / sc)
+            if not np.isfinite(err):
+                err = 1e10
+            if err > 1.0:
+                counters[1] += 1
+                h = hs * max(0.2, 0.9 * err ** (-0.2))
+                if h < h_min:
+                    return STEP_TOO_SMALL, t, h, next_save, save_index
+                continue
+            fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err ** (-0.2)))
+            if not hit_save or fac < 1.0:
+                h = hs * fac
+            else:
+                h = max(h, hs * fac)
+        for i in range(ny):
+            if not np.isfinite(ynew[i]):
+                return NOT_FINITE, t, h, next_save, save_index
+            y[i] = ynew[i]
+        t = t + hs
+        counters[0] += 1
+        if hit_save:
+            t = next_save
+            if save_index < nsave:
+                st = rhs(model, t, y, k[0], work)
+                energies(y[:n], y[n:2 * n], model, en)
+                out_time[save_index] = t
+                out_x[save_index, :] = y[:n]
+                out_v[save_index, :] = y[n:2 * n]
+                out_torque[save_index] = work[0]
+                out_energy[save_index, 0] = en[0]
+                out_energy[save_index, 1] = en[1]
+                out_energy[save_index, 2] = en[2]
+                out_energy[save_index, 3] = y[2 * n + 1]
+                out_energy[save_index, 4] = y[2 * n]
+                save_index += 1
+            next_save = next_save + save_dt
+    return OK, t, h, next_save, save_index
