@@ -342,6 +342,12 @@ class Motor:
             object.__setattr__(self, "table_speed", speed)
             object.__setattr__(self, "table_torque", torque)
 
+    @classmethod
+    def linear(cls, node: int, stall_torque: float, no_load_speed_rpm: float, inertia: float = 0.0) -> "Motor":
+        """Kononenko's linear motor T(Ω) = stall_torque (1 − Ω / Ω0), Ω0 given in rpm at this edge."""
+        return cls(node=node, characteristic="linear", inertia=inertia, stall_torque=stall_torque,
+                   no_load_speed=float(no_load_speed_rpm) * RPM)
+
     def torque(self, time: float, speed: float) -> float:
         """Driving torque [N·m] at a time [s] and speed [rad/s]."""
         if self.characteristic == "linear":

@@ -1,3 +1,4 @@
 """Plotting of rotorlib result Datasets (matplotlib is imported only inside this package)."""
 
 from .spectrogram import plot_components, plot_order_map, plot_spectrogram, plot_waterfall
+from .runup import plot_energy, plot_lateral_amplitude, plot_speed_time, plot_torsion

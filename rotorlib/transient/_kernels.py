@@ -302,7 +302,8 @@ def to_state_increment(dphys, m):
 # energies
 @nb.njit(cache=True)
 def energies(xq, vq, model, out):
-    """out[:] = kinetic, strain, weight potential energy [J] and the dissipation and input powers [W]."""
+    """out[:] = kinetic, strain, weight potential energy [J], dissipation power [W], and the angular
+    momentum conjugate to φ, Σ_i ∂T/∂θ̇z_i [kg·m²/s]."""
     M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z = model
     n = xq.shape[0]
     m = int(drive[1])
@@ -316,6 +317,9 @@ def energies(xq, vq, model, out):
     tmp = np.zeros(n)
     band_matvec(M0, kl, vp, tmp)
     kin = 0.5 * np.dot(vp, tmp)
+    momentum = 0.0
+    for k in range(n // 6):
+        momentum += tmp[6 * k + 5]
     for b in range(g_rows.shape[0]):
         wz = vp[g_tz[b]]
         B = g_b[b]
@@ -324,6 +328,7 @@ def energies(xq, vq, model, out):
             for c in range(4):
                 s += B[r, c] * xq[g_cols[b, c]]
             kin += wz * vq[g_rows[b, r]] * s
+            momentum += vq[g_rows[b, r]] * s
     g = drive[7]
     pot = 0.0
     for i in range(n):
@@ -333,7 +338,9 @@ def energies(xq, vq, model, out):
         mu, e, ph = unb[k, 1], unb[k, 2], unb[k, 3]
         th = theta[node] + ph
         w = vp[6 * node + 5]
-        kin += mu * e * w * (-np.sin(th) * vq[6 * node] + np.cos(th) * vq[6 * node + 1])
+        cross = mu * e * (-np.sin(th) * vq[6 * node] + np.cos(th) * vq[6 * node + 1])
+        kin += w * cross
+        momentum += cross
         pot += mu * g * e * np.sin(th)
     tmp[:] = 0.0
     band_matvec(K, kl, xs, tmp)
@@ -345,6 +352,7 @@ def energies(xq, vq, model, out):
     out[1] = strain
     out[2] = pot
     out[3] = dissipation
+    out[4] = momentum
 
 
 @nb.njit(cache=True)
@@ -385,7 +393,7 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
     vt = np.empty(n)
     xn = np.empty(n)
     vn = np.empty(n)
-    en = np.empty(4)
+    en = np.empty(5)
     stat = np.zeros(n)
     tmp = np.zeros(n)
     anew = np.empty(n)
@@ -489,6 +497,7 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
             out_energy[save_index, 2] = en[2]
             out_energy[save_index, 3] = acc_work[1]
             out_energy[save_index, 4] = acc_work[0]
+            out_energy[save_index, 5] = en[4]
             save_index += 1
     return OK, t, step_count, save_index, total_iter
 
@@ -604,7 +613,7 @@ def rk_run(model, y, t, t_stop, h, rtol, atol, adaptive, classic4, h_min, save_d
     ytmp = np.empty(ny)
     ynew = np.empty(ny)
     work = np.zeros(1)
-    en = np.empty(4)
+    en = np.empty(5)
     nsave = out_time.shape[0]
     while t < t_stop - 1e-12 * max(h, 1e-300):
         hs = min(h, next_save - t, t_stop - t)
@@ -670,6 +679,7 @@ def rk_run(model, y, t, t_stop, h, rtol, atol, adaptive, classic4, h_min, save_d
                 out_energy[save_index, 2] = en[2]
                 out_energy[save_index, 3] = y[2 * n + 1]
                 out_energy[save_index, 4] = y[2 * n]
+                out_energy[save_index, 5] = en[4]
                 save_index += 1
             next_save = next_save + save_dt
     return OK, t, h, next_save, save_index

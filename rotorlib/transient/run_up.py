@@ -212,12 +212,12 @@ def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source
     out_x = np.full((nsave, n), np.nan)
     out_v = np.full((nsave, n), np.nan)
     out_torque = np.full(nsave, np.nan)
-    out_energy = np.full((nsave, 5), np.nan)
+    out_energy = np.full((nsave, 6), np.nan)
     out_time = np.full(nsave, np.nan)
-    en = np.empty(4)
+    en = np.empty(5)
     K.energies(x, v, model, en)
     out_time[0], out_x[0], out_v[0], out_torque[0] = 0.0, x, v, torque0
-    out_energy[0] = [en[0], en[1], en[2], 0.0, 0.0]
+    out_energy[0] = [en[0], en[1], en[2], 0.0, 0.0, en[4]]
     save_index = 1
 
     show = progress if progress is not None else None
@@ -272,7 +272,7 @@ def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source
                 from tqdm.auto import tqdm
                 bar = tqdm(total=float(t_end), unit="s", desc=f"run_up {rotor.name}", leave=False)
             if bar is not None:
-                bar.n = float(t)
+                bar.n = round(min(float(t), float(t_end)), 6)
                 bar.set_postfix(speed_rpm=f"{out_v[save_index - 1, im] / RPM:.0f}")
                 bar.refresh()
     except KeyboardInterrupt:
@@ -341,6 +341,9 @@ def _dataset(rotor, method, source, time, xq, vq, torque, energy, dt, save_dt, t
             potential_energy=(("time",), energy[:, 2], {"units": "J", "description": "weight"}),
             dissipated_energy=(("time",), energy[:, 3], {"units": "J"}),
             input_work=(("time",), energy[:, 4], {"units": "J", "description": "work of the source and load torques"}),
+            angular_momentum=(("time",), energy[:, 5],
+                              {"units": "kg m2/s", "description": "momentum conjugate to the rotation: "
+                                                                 "sum of dT/d(theta_z dot) over the nodes"}),
             energy_residual=(("time",), residual,
                              {"units": "J", "description": "T + U + V + D - (T0 + U0 + V0) - W: numerical"}),
         ),

@@ -1,0 +1,76 @@
+# rotorlib — reproducible workflow (GNU make).
+#
+#   make setup     create .venv from environment.lock (hash-checked, no resolution)
+#   make test      run the test suite
+#   make figures   run the papermill notebooks whose inputs changed (FORCE=1: all)
+#   make lab       JupyterLab on notebooks/ with the "Python (rotorlib)" kernel
+#   make study STUDY=name [SCHEDULER=tcp://host:port]
+#   make bench     benchmarks/run.py
+#   make lock      re-resolve environment.lock from pyproject.toml (uv)
+#   make clean     remove generated results (keeps results/README.md)
+#   make distclean clean + remove .venv
+
+SHELL := /bin/bash
+.DEFAULT_GOAL := help
+
+VENV   := .venv
+PYTHON ?= $(shell command -v python3.11 2>/dev/null || command -v python3)
+VPY    := $(VENV)/bin/python
+VPIP   := $(VPY) -m pip
+STAMP  := $(VENV)/.installed
+LOCK   := environment.lock
+
+FORCE     ?=
+STUDY     ?=
+SCHEDULER ?=
+
+.PHONY: help setup test figures lab study bench lock clean distclean
+
+help:
+	@sed -n 's/^#   //p' $(firstword $(MAKEFILE_LIST))
+
+setup: $(STAMP)
+
+# Re-runs only when the lock or pyproject.toml change. pip inside the venv is the one
+# bundled with the interpreter (not upgraded); everything else comes from the lock.
+$(STAMP): $(LOCK) pyproject.toml
+	@v=$$($(PYTHON) -c 'import sys; print("%d.%d" % sys.version_info[:2])'); \
+	  if [ "$$v" != "3.11" ]; then echo "make setup: need Python 3.11, $(PYTHON) is $$v" >&2; exit 1; fi
+	@if [ ! -x $(VPY) ]; then echo "creating $(VENV) with $(PYTHON)"; $(PYTHON) -m venv $(VENV); fi
+	$(VPIP) install --quiet --require-hashes --no-deps -r $(LOCK)
+	$(VPIP) install --quiet --no-deps --no-build-isolation -e .
+	$(VPY) -m ipykernel install --sys-prefix --name rotorlib --display-name "Python (rotorlib)"
+	@touch $@
+
+test: $(STAMP)
+	$(VPY) -m pytest -q
+
+figures: $(STAMP)
+	$(VPY) -m rotorlib.pipeline figures $(if $(FORCE),--force)
+
+lab: $(STAMP)
+	$(VENV)/bin/jupyter lab --notebook-dir=notebooks
+
+study: $(STAMP)
+	@if [ -z "$(STUDY)" ]; then echo "usage: make study STUDY=name [SCHEDULER=tcp://host:port]" >&2; exit 2; fi
+	$(if $(SCHEDULER),ROTORLIB_SCHEDULER=$(SCHEDULER)) $(VPY) -m rotorlib.study run data/studies/$(STUDY).toml $(if $(SCHEDULER),--scheduler $(SCHEDULER))
+
+bench: $(STAMP)
+	$(VPY) benchmarks/run.py
+
+# The exact command recorded in the header of environment.lock.
+# Not dependent on setup (a changed pyproject.toml must not first install the old lock);
+# uses uv from PATH, else installs uv into the venv.
+lock:
+	@if command -v uv >/dev/null 2>&1; then UV=uv; else \
+	  [ -x $(VPY) ] || $(PYTHON) -m venv $(VENV); \
+	  [ -x $(VENV)/bin/uv ] || $(VPIP) install --quiet uv; UV=$(VENV)/bin/uv; fi; \
+	  $$UV pip compile pyproject.toml --extra test --generate-hashes --python-version 3.11 --python-platform x86_64-unknown-linux-gnu -o environment.lock --custom-compile-command "make lock"
+
+clean:
+	rm -rf results/figures results/notebooks
+	find results -maxdepth 1 -name '*.nc' -delete
+	find results -maxdepth 1 -name '.*.nc.tmp*' -delete
+
+distclean: clean
+	rm -rf $(VENV)

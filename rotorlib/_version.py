@@ -1,0 +1,3 @@
+"""The rotorlib version (kept in step with pyproject.toml)."""
+
+__version__ = "0.1.0"

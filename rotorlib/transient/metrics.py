@@ -1,0 +1,54 @@
+"""Summaries of a run-up dataset: lateral amplitude, and how the speed crosses a critical speed."""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+
+def lateral_amplitude(runup: xr.Dataset, node: int) -> xr.DataArray:
+    """Radial displacement √(u² + v²) of a node about its static position [m]."""
+    if "displacement" not in runup:
+        raise ValueError("lateral_amplitude needs a run-up dataset with a 'displacement' variable")
+    nodes = runup.node.values
+    if node not in nodes:
+        raise ValueError(f"node {node!r} is not in the run-up dataset (nodes 0..{nodes.max()})")
+    disp = runup.displacement.sel(node=node)
+    u = disp.sel(dof="u")
+    v = disp.sel(dof="v")
+    # about the static (gravity) sag: the mean of the first saved samples is the start position
+    amp = np.hypot(u - u.isel(time=0), v - v.isel(time=0))
+    amp.attrs.update(units="m", description=f"lateral amplitude of node {node} about its start position")
+    return amp.rename("lateral_amplitude")
+
+
+def crossing_summary(runup: xr.Dataset, critical_speed_rpm: float, *, node: int, element: int | None = None,
+                     band: float = 0.03) -> dict:
+    """Capture or passage at a critical speed: captured, time in the ±band window [s], peaks.
+
+    captured: the speed never rises above critical·(1 + band) after reaching critical·(1 − band).
+    """
+    if not (0 < band < 0.5):
+        raise ValueError(f"band = {band!r} is not allowed; expected a fraction in (0, 0.5)")
+    if not np.isfinite(critical_speed_rpm) or critical_speed_rpm <= 0:
+        raise ValueError(f"critical_speed_rpm = {critical_speed_rpm!r}; expected a positive speed")
+    t = runup.time.values
+    speed = runup.speed_rpm.values
+    lo, hi = critical_speed_rpm * (1 - band), critical_speed_rpm * (1 + band)
+    reached = np.nonzero(speed >= lo)[0]
+    amp = lateral_amplitude(runup, node).values
+    out = {"critical_speed_rpm": float(critical_speed_rpm), "band": float(band),
+           "peak_lateral_amplitude": float(np.nanmax(amp)),
+           "final_speed_rpm": float(speed[-1])}
+    if element is not None:
+        out["peak_torsion"] = float(np.nanmax(np.abs(runup.torsion_corrected.sel(element=element).values)))
+    if reached.size == 0:
+        out.update(reached=False, captured=False, crossing_time_s=float("nan"))
+        return out
+    start = reached[0]
+    above = np.nonzero(speed[start:] > hi)[0]
+    captured = above.size == 0
+    end = len(t) - 1 if captured else start + above[0]
+    out.update(reached=True, captured=bool(captured), crossing_time_s=float(t[end] - t[start]),
+               crossing_start_s=float(t[start]))
+    return out
