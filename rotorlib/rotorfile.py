@@ -8,6 +8,7 @@ import tomllib
 from pathlib import Path
 from typing import Any, Mapping
 
+from .checks import warn_sanity
 from .errors import RotorFileError
 from .model import (RPM, Bearing, Coupling, Damping, Disk, Load, Material, Motor, Rotor, ShaftSegment,
                     Unbalance)
@@ -42,7 +43,9 @@ def load_rotor(path) -> Rotor:
         data = tomllib.loads(raw.decode("utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise RotorFileError(f"not valid TOML: {exc}", file=str(path)) from None
-    return rotor_from_dict(data, source=str(path), sha256=hashlib.sha256(raw).hexdigest())
+    rotor = rotor_from_dict(data, source=str(path), sha256=hashlib.sha256(raw).hexdigest())
+    warn_sanity(rotor)
+    return rotor
 
 
 def rotor_from_dict(data: Mapping[str, Any], *, source: str = "<dict>", sha256: str | None = None) -> Rotor:

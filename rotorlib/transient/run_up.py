@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
+import os
+import tempfile
 import time as _time
 import warnings
 from dataclasses import asdict
+from pathlib import Path
 from typing import Optional, Union
 
 import numpy as np
@@ -14,6 +18,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 import xarray as xr
 
+from ..checks import warn_aliasing
 from ..errors import SolverError
 from ..fem import assemble
 from ..model import DOFS, RPM, Motor, Rotor
@@ -170,13 +175,18 @@ def _step_size(method: Method, top_speed, save_dt):
 
 def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source = None,
            save_dt: float = 1e-4, initial_speed_rpm: float = 0.0, static_start: bool = True,
-           progress: Optional[bool] = None, chunk_s: float = 0.5) -> xr.Dataset:
+           progress: Optional[bool] = None, chunk_s: float = 0.5, checkpoint=None,
+           checkpoint_every_s: float = 60.0, resume=None) -> xr.Dataset:
     """Run-up from rest with the rotation angle as an unknown; the full non-linear model.
 
     `source` defaults to the rotor's `[motor]`; `PrescribedSpeed` is the ideal source. Returns the
     run-up dataset of the interface (time [s], displacements [m, rad], speed, torque, energies [J]).
     A diverging run raises SolverError with the part computed so far in `.partial`; Ctrl-C returns
     the part computed so far with attrs status = "interrupted".
+
+    `checkpoint` (a path) writes the whole state every `checkpoint_every_s` seconds of wall time and
+    when the run stops early; `resume` (a checkpoint path) continues from it, and the result equals
+    the uninterrupted run's bit for bit.
     """
     _check_inputs(rotor, t_end, save_dt, initial_speed_rpm)
     if not isinstance(method, (HHT, RK45, RK4)):
@@ -188,7 +198,10 @@ def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source
         source = rotor.motor
     if isinstance(source, PrescribedSpeed) and initial_speed_rpm != 0.0:
         raise ValueError("initial_speed_rpm does not apply to a PrescribedSpeed source: its profile sets it")
+    if not (isinstance(checkpoint_every_s, (int, float)) and checkpoint_every_s > 0):
+        raise ValueError(f"checkpoint_every_s = {checkpoint_every_s!r}; expected a positive number of seconds")
     model, asm, top = build_model(rotor, source)
+    warn_aliasing(save_dt, top)
     n = rotor.n_dof
     m = rotor.motor_node
     im = 6 * m + 5
@@ -251,6 +264,31 @@ def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source
         else:
             ctab, atab, b5, b4 = K._C4, K._A4, K._B4C, K._B4C
             adaptive, rtol, atol, hmin = False, 1.0, 1.0, dt
+    ident = _identity(rotor, method, source, t_end, save_dt, initial_speed_rpm, static_start)
+    hht = isinstance(method, HHT)
+
+    def state():
+        common = dict(identity=ident, t=t, steps=steps, save_index=save_index, iterations=iterations,
+                      out_x=out_x[:save_index], out_v=out_v[:save_index], out_torque=out_torque[:save_index],
+                      out_energy=out_energy[:save_index], out_time=out_time[:save_index], counters=counters)
+        if hht:
+            return dict(common, x=x, v=v, a=a, acc_work=acc_work, fprev=fprev, torque_prev=torque_prev)
+        return dict(common, y=y, h=h, next_save=next_save)
+
+    if resume is not None:
+        saved = _read_checkpoint(resume, ident)
+        t, steps, save_index = float(saved["t"]), int(saved["steps"]), int(saved["save_index"])
+        iterations = int(saved["iterations"])
+        for name, arr in (("out_x", out_x), ("out_v", out_v), ("out_torque", out_torque),
+                          ("out_energy", out_energy), ("out_time", out_time)):
+            arr[:save_index] = saved[name]
+        counters[:] = saved["counters"]
+        if hht:
+            x[:], v[:], a[:] = saved["x"], saved["v"], saved["a"]
+            acc_work[:], fprev[:], torque_prev[:] = saved["acc_work"], saved["fprev"], saved["torque_prev"]
+        else:
+            y[:], h, next_save = saved["y"], float(saved["h"]), float(saved["next_save"])
+    last_checkpoint = _time.perf_counter()
     try:
         while t < t_end - 0.5 * save_dt and status == K.OK:
             # chunks of simulated time: no Python per step, a progress update per chunk
@@ -267,7 +305,11 @@ def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source
                     model, y, t, t_stop, h, rtol, atol, adaptive, isinstance(method, RK4), hmin, save_dt,
                     next_save, save_index, out_x, out_v, out_torque, out_energy, out_time, counters,
                     ctab, atab, b5, b4)
-            elapsed = _time.perf_counter() - wall0
+            now = _time.perf_counter()
+            elapsed = now - wall0
+            if checkpoint is not None and status == K.OK and now - last_checkpoint >= checkpoint_every_s:
+                _write_checkpoint(checkpoint, state())
+                last_checkpoint = now
             if bar is None and (show or (show is None and elapsed > 2.0 and t < 0.5 * t_end)):
                 from tqdm.auto import tqdm
                 bar = tqdm(total=float(t_end), unit="s", desc=f"run_up {rotor.name}", leave=False)
@@ -283,6 +325,8 @@ def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source
     wall = _time.perf_counter() - wall0
     if status not in (K.OK, -1):
         reason = _STATUS_TEXT[status]
+    if checkpoint is not None and status != K.OK:
+        _write_checkpoint(checkpoint, state())
     ds = _dataset(rotor, method, source, out_time[:save_index], out_x[:save_index], out_v[:save_index],
                   out_torque[:save_index], out_energy[:save_index], dt, save_dt, t_end,
                   initial_speed_rpm, static_start)
@@ -296,6 +340,42 @@ def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source
                           f"{speed:.0f} rpm): {reason}; the part computed so far is in .partial",
                           time=t, step=dt, reason=reason, partial=ds)
     return ds
+
+
+def _identity(rotor, method, source, t_end, save_dt, initial_speed_rpm, static_start) -> str:
+    """A hash of everything that determines a run, to refuse resuming a different one."""
+    text = repr((rotor, method, source, float(t_end), float(save_dt), float(initial_speed_rpm), bool(static_start)))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _write_checkpoint(path, state: dict) -> None:
+    """Write the run state atomically (temporary file, then rename) [npz]."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(fh, **{k: np.asarray(v) for k, v in state.items()})
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _read_checkpoint(path, identity: str) -> dict:
+    """Load a checkpoint and check that it belongs to this run."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"run_up resume: no checkpoint at {path}")
+    with np.load(path, allow_pickle=False) as data:
+        saved = {k: data[k] for k in data.files}
+    if str(saved.get("identity")) != identity:
+        raise ValueError(f"run_up resume: checkpoint {path} belongs to a different run (rotor, method, source "
+                         f"or times differ); start without resume= or give the matching checkpoint")
+    return saved
 
 
 def _dataset(rotor, method, source, time, xq, vq, torque, energy, dt, save_dt, t_end, initial_speed_rpm,
