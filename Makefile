@@ -20,6 +20,9 @@ VPIP   := $(VPY) -m pip
 STAMP  := $(VENV)/.installed
 LOCK   := environment.lock
 
+# PEP 503 name normalization, to compare installed packages with the lock
+NORMALIZE := tr 'A-Z' 'a-z' | sed -E 's/[-_.]+/-/g'
+
 FORCE     ?=
 STUDY     ?=
 SCHEDULER ?=
@@ -38,6 +41,11 @@ $(STAMP): $(LOCK) pyproject.toml
 	  if [ "$$v" != "3.11" ]; then echo "make setup: need Python 3.11, $(PYTHON) is $$v" >&2; exit 1; fi
 	@if [ ! -x $(VPY) ]; then echo "creating $(VENV) with $(PYTHON)"; $(PYTHON) -m venv $(VENV); fi
 	$(VPIP) install --quiet --require-hashes --no-deps -r $(LOCK)
+	@extra=$$(comm -23 \
+	    <($(VPIP) list --format=freeze --exclude-editable 2>/dev/null | cut -d= -f1 | $(NORMALIZE) | sort -u) \
+	    <(sed -nE 's/^([A-Za-z0-9][A-Za-z0-9._-]*)==.*/\1/p' $(LOCK) | $(NORMALIZE) | sort -u) \
+	    | grep -vxE 'pip|rotorlib' || true); \
+	  if [ -n "$$extra" ]; then echo "removing packages not in $(LOCK):" $$extra; $(VPIP) uninstall --quiet -y $$extra; fi
 	$(VPIP) install --quiet --no-deps --no-build-isolation -e .
 	$(VPY) -m ipykernel install --sys-prefix --name rotorlib --display-name "Python (rotorlib)"
 	@touch $@
@@ -67,10 +75,9 @@ lock:
 	  [ -x $(VENV)/bin/uv ] || $(VPIP) install --quiet uv; UV=$(VENV)/bin/uv; fi; \
 	  $$UV pip compile pyproject.toml --extra test --generate-hashes --python-version 3.11 --python-platform x86_64-unknown-linux-gnu -o environment.lock --custom-compile-command "make lock"
 
+# Everything in results/ is generated (see .gitignore) except its README.
 clean:
-	rm -rf results/figures results/notebooks
-	find results -maxdepth 1 -name '*.nc' -delete
-	find results -maxdepth 1 -name '.*.nc.tmp*' -delete
+	@if [ -d results ]; then find results -mindepth 1 -maxdepth 1 ! -name README.md -exec rm -rf {} +; fi
 
 distclean: clean
 	rm -rf $(VENV)

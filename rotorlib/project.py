@@ -409,13 +409,14 @@ def _restamp_for_pipeline(path: Path, attrs: Mapping[str, Any], ds) -> None:
 
     The figure runner skips a notebook only when all results it stamped carry the current cache
     key; a result that the notebook loaded (rather than re-produced) is rewritten atomically
-    with the new ``cache_key``. Results stamped by another notebook are left alone.
+    with the new ``cache_key``. Results stamped by another notebook, or by none (e.g. a study),
+    are left alone.
     """
     notebook = os.environ.get("ROTORLIB_NOTEBOOK")
     key = os.environ.get("ROTORLIB_CACHE_KEY")
     if not notebook or not key:
         return
-    if attrs.get("notebook") not in (None, notebook) or attrs.get("cache_key") == key:
+    if attrs.get("notebook") != notebook or attrs.get("cache_key") == key:
         return
     from . import io as rio
 
