@@ -81,7 +81,7 @@ class Material:
         object.__setattr__(self, "young_modulus",
                            _number(t, "young_modulus", self.young_modulus, lo=0.0, hi=1e13, lo_open=True))
         object.__setattr__(self, "shear_modulus",
-                           _number(t, "shear_modulus", self.shear_modulus, lo=0.0, hi=1e13, lo_open=True))
+                           _number(t, "shear_modulus", self.shear_modulus, lo=0.0, hi=1e16, lo_open=True))
         nu = self.poisson_ratio
         if not (-1.0 < nu < 0.5 + 1e-9):
             _fail(t, "shear_modulus", self.shear_modulus,
@@ -90,8 +90,10 @@ class Material:
     @classmethod
     def from_poisson(cls, name: str, density: float, young_modulus: float, poisson_ratio: float) -> "Material":
         """A material from E and ν: G = E / (2 (1 + ν))."""
-        nu = _number(f"materials.{name}", "poisson_ratio", poisson_ratio, lo=-0.999, hi=0.5)
-        return cls(name, density, young_modulus, float(young_modulus) / (2.0 * (1.0 + nu)))
+        t = f"materials.{name}"
+        e = _number(t, "young_modulus", young_modulus, lo=0.0, hi=1e13, lo_open=True)
+        nu = _number(t, "poisson_ratio", poisson_ratio, lo=-0.999, hi=0.5)
+        return cls(name, density, e, e / (2.0 * (1.0 + nu)))
 
     @property
     def poisson_ratio(self) -> float:
@@ -345,8 +347,9 @@ class Motor:
     @classmethod
     def linear(cls, node: int, stall_torque: float, no_load_speed_rpm: float, inertia: float = 0.0) -> "Motor":
         """Kononenko's linear motor T(Ω) = stall_torque (1 − Ω / Ω0), Ω0 given in rpm at this edge."""
+        rpm = _number("motor", "no_load_speed_rpm", no_load_speed_rpm, lo=0.0, hi=_MAX_SPEED / RPM, lo_open=True)
         return cls(node=node, characteristic="linear", inertia=inertia, stall_torque=stall_torque,
-                   no_load_speed=float(no_load_speed_rpm) * RPM)
+                   no_load_speed=rpm * RPM)
 
     def torque(self, time: float, speed: float) -> float:
         """Driving torque [N·m] at a time [s] and speed [rad/s]."""
