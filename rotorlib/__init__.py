@@ -15,7 +15,6 @@ from .io import save
 from .model import (DOFS, Bearing, Coupling, Damping, Disk, Load, Material, Motor, Rotor, ShaftSegment,
                     Unbalance)
 from .rotorfile import load_rotor, rotor_from_dict
-from .timefreq import order_map, spectrogram, track_components
 from .transient import HHT, RK4, RK45, FreeSpin, PrescribedSpeed, run_up
 from .transient.metrics import crossing_summary, lateral_amplitude
 
@@ -24,4 +23,31 @@ __all__ = [
     "Rotor", "RotorFileError", "ShaftSegment", "SolverError", "Unbalance", "assemble", "load_rotor",
     "rotor_from_dict", "HHT", "RK4", "RK45", "FreeSpin", "PrescribedSpeed", "run_up", "spectrogram",
     "order_map", "track_components", "save", "open", "project", "crossing_summary", "lateral_amplitude",
+    "campbell", "critical_speeds", "critical_speed_map", "mode_shapes", "fit_rotor", "study", "pipeline",
 ]
+
+# Imported on first use: they pull in scipy.signal, dask or papermill, which a run-up does not need.
+_LAZY = {
+    "spectrogram": ("timefreq", "spectrogram"), "order_map": ("timefreq", "order_map"),
+    "track_components": ("timefreq", "track_components"), "timefreq": ("timefreq", None),
+    "campbell": ("modal", "campbell"), "critical_speeds": ("modal", "critical_speeds"),
+    "critical_speed_map": ("modal", "critical_speed_map"), "mode_shapes": ("modal", "mode_shapes"),
+    "fit_rotor": ("modal", "fit_rotor"), "modal": ("modal", None),
+    "study": ("study", None), "pipeline": ("pipeline", None),
+}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        module, attr = _LAZY[name]
+        mod = importlib.import_module(f".{module}", __name__)
+        value = mod if attr is None else getattr(mod, attr)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'rotorlib' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
