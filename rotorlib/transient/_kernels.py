@@ -7,7 +7,7 @@ whole rotation. So twists (~1e-7 rad) never ride on φ (~1e4 rad). Residuals and
 in physical DOFs; a physical increment maps back with Δφ = Δθz_m, Δψ_i = Δθz_i − Δθz_m.
 
 `model` is a tuple (M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z):
-band matrices (LAPACK layout, ab[kl + i − j, j]), the gyroscopic blocks (rows (nb, 4), cols (nb, 4),
+band matrices (row band layout ab[i, kl + j − i] = A[i, j], shape (n, 2kl + 1)), the gyroscopic blocks (rows (nb, 4), cols (nb, 4),
 θz index (nb,), B (nb, 4, 4): the trilinear kinetic energy Σ θ̇z δ̇[rows]·B δ[cols]), the weight
 vector, the unbalances (nu, 4: node, mass, eccentricity, phase), the drive parameters and a table.
 
@@ -28,15 +28,15 @@ OK, NEWTON_FAILED, NOT_FINITE, SINGULAR, STEP_TOO_SMALL = 0, 1, 2, 3, 4
 # band algebra
 @nb.njit(cache=True)
 def band_matvec(ab, kl, x, out):
-    """out += A x for A in band storage."""
+    """out += A x for A in row band storage ab[i, kl + j − i] = A[i, j]."""
     n = x.shape[0]
-    for j in range(n):
-        xj = x[j]
-        if xj != 0.0:
-            lo = max(0, j - kl)
-            hi = min(n - 1, j + kl)
-            for i in range(lo, hi + 1):
-                out[i] += ab[kl + i - j, j] * xj
+    for i in range(n):
+        lo = max(0, i - kl)
+        hi = min(n - 1, i + kl)
+        s = 0.0
+        for j in range(lo, hi + 1):
+            s += ab[i, kl + j - i] * x[j]
+        out[i] += s
 
 
 @nb.njit(cache=True)
@@ -44,25 +44,27 @@ def band_lu(ab, kl):
     """In-place LU without pivoting (the Jacobians are dominated by a positive definite mass term).
 
     Returns the smallest |pivot| relative to the largest diagonal entry (0 when singular)."""
-    n = ab.shape[1]
+    n = ab.shape[0]
     dmax = 0.0
-    for j in range(n):
-        dmax = max(dmax, abs(ab[kl, j]))
+    for i in range(n):
+        dmax = max(dmax, abs(ab[i, kl]))
     if dmax == 0.0:
         return 0.0
     pmin = np.inf
     for k in range(n):
-        piv = ab[kl, k]
+        piv = ab[k, kl]
         pmin = min(pmin, abs(piv))
         if piv == 0.0:
             return 0.0
         hi = min(n - 1, k + kl)
         for i in range(k + 1, hi + 1):
-            lik = ab[kl + i - k, k] / piv
-            ab[kl + i - k, k] = lik
+            lik = ab[i, kl + k - i] / piv
+            ab[i, kl + k - i] = lik
             if lik != 0.0:
+                off_i = kl - i
+                off_k = kl - k
                 for j in range(k + 1, hi + 1):
-                    ab[kl + i - j, j] -= lik * ab[kl + k - j, j]
+                    ab[i, off_i + j] -= lik * ab[k, off_k + j]
     return pmin / dmax
 
 
@@ -70,22 +72,21 @@ def band_lu(ab, kl):
 def band_solve(lu, kl, b):
     """Solve (LU) x = b in place for a factor from band_lu."""
     n = b.shape[0]
-    for k in range(n):
-        bk = b[k]
-        if bk != 0.0:
-            for i in range(k + 1, min(n - 1, k + kl) + 1):
-                b[i] -= lu[kl + i - k, k] * bk
-    for k in range(n - 1, -1, -1):
-        b[k] /= lu[kl, k]
-        bk = b[k]
-        if bk != 0.0:
-            for i in range(max(0, k - kl), k):
-                b[i] -= lu[kl + i - k, k] * bk
+    for i in range(n):
+        s = b[i]
+        for j in range(max(0, i - kl), i):
+            s -= lu[i, kl + j - i] * b[j]
+        b[i] = s
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, min(n - 1, i + kl) + 1):
+            s -= lu[i, kl + j - i] * b[j]
+        b[i] = s / lu[i, kl]
 
 
 @nb.njit(cache=True)
 def _jadd(jac, kl, i, j, v):
-    jac[kl + i - j, j] += v
+    jac[i, kl + j - i] += v
 
 
 # --------------------------------------------------------------------------------------------------
@@ -119,11 +120,12 @@ def source_torque(t, speed, drive, tab_x, tab_y):
 def prescribed_motion(t, tab_x, tab_y, tab_z):
     """Angle [rad], speed [rad/s] and acceleration [rad/s²] of a piecewise-linear speed profile."""
     n = tab_x.shape[0]
-    if t <= tab_x[0]:
+    if t < tab_x[0]:
         return tab_z[0] + tab_y[0] * (t - tab_x[0]), tab_y[0], 0.0
     if t >= tab_x[n - 1]:
         return tab_z[n - 1] + tab_y[n - 1] * (t - tab_x[n - 1]), tab_y[n - 1], 0.0
-    k = np.searchsorted(tab_x, t) - 1
+    # the segment that starts at or before t: at a knot, the acceleration of the segment after it
+    k = min(max(np.searchsorted(tab_x, t, side="right") - 1, 0), n - 2)
     acc = (tab_y[k + 1] - tab_y[k]) / (tab_x[k + 1] - tab_x[k])
     tau = t - tab_x[k]
     return tab_z[k] + tab_y[k] * tau + 0.5 * acc * tau * tau, tab_y[k] + acc * tau, acc
@@ -190,14 +192,21 @@ def static_forces(t, xq, vq, model, xs, vs, vp, theta, out):
 
 
 @nb.njit(cache=True)
-def inertial_forces(xq, vq, aq, model, vp, ap, theta, out, jac, ca, cv, cx, want_jac):
-    """out += M0 a + the gyroscopic and unbalance inertia terms; their Jacobian into jac if asked."""
+def inertial_forces(xq, vq, aq, model, vp, ap, theta, out, jac, ca, cv, cx, want_jac, add_linear=True,
+                    wa=1.0, wv=1.0):
+    """out += wa (M(q) a) + wv h(q, v): the acceleration terms (M0 a and the configuration-dependent
+    mass of the gyroscopic and unbalance terms) and the velocity terms (gyroscopic, centrifugal);
+    their Jacobian (ca ∂/∂a + cv ∂/∂v + cx ∂/∂q) into jac if asked (M0's only if add_linear)."""
     M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z = model
-    band_matvec(M0, kl, ap, out)
-    if want_jac and ca != 0.0:
-        for r in range(2 * kl + 1):
-            for j in range(M0.shape[1]):
-                jac[r, j] += ca * M0[r, j]
+    if wa != 0.0:
+        tmp = np.zeros(out.shape[0])
+        band_matvec(M0, kl, ap, tmp)
+        for i in range(out.shape[0]):
+            out[i] += wa * tmp[i]
+    if want_jac and ca != 0.0 and add_linear:
+        for i in range(M0.shape[0]):
+            for r in range(2 * kl + 1):
+                jac[i, r] += wa * ca * M0[i, r]
     bd = np.empty(4)
     bv = np.empty(4)
     btv = np.empty(4)
@@ -223,23 +232,23 @@ def inertial_forces(xq, vq, aq, model, vp, ap, theta, out, jac, ca, cv, cx, want
             bta[r] = s4   # (Bᵀ δ̈)_c
         etz = 0.0
         for r in range(4):
-            out[g_rows[b, r]] += az * bd[r] + wz * bv[r]
-            out[g_cols[b, r]] -= wz * btv[r]
-            etz += aq[g_rows[b, r]] * bd[r] + vq[g_rows[b, r]] * bv[r]
+            out[g_rows[b, r]] += wa * az * bd[r] + wv * wz * bv[r]
+            out[g_cols[b, r]] -= wv * wz * btv[r]
+            etz += wa * aq[g_rows[b, r]] * bd[r] + wv * vq[g_rows[b, r]] * bv[r]
         out[tz] += etz
         if want_jac:
             for r in range(4):
                 i = g_rows[b, r]
                 j = g_cols[b, r]
-                _jadd(jac, kl, i, tz, ca * bd[r] + cv * bv[r])
-                _jadd(jac, kl, tz, i, ca * bd[r] + cv * bv[r])
-                _jadd(jac, kl, j, tz, -cv * btv[r])
-                _jadd(jac, kl, tz, j, cv * btv[r] + cx * bta[r])
+                _jadd(jac, kl, i, tz, wa * ca * bd[r] + wv * cv * bv[r])
+                _jadd(jac, kl, tz, i, wa * ca * bd[r] + wv * cv * bv[r])
+                _jadd(jac, kl, j, tz, -wv * cv * btv[r])
+                _jadd(jac, kl, tz, j, wv * cv * btv[r] + wa * cx * bta[r])
                 for c in range(4):
                     jj = g_cols[b, c]
                     ii = g_rows[b, c]
-                    _jadd(jac, kl, i, jj, (cv * wz + cx * az) * B[r, c])
-                    _jadd(jac, kl, j, ii, -cv * wz * B[c, r])
+                    _jadd(jac, kl, i, jj, (wv * cv * wz + wa * cx * az) * B[r, c])
+                    _jadd(jac, kl, j, ii, -wv * cv * wz * B[c, r])
     for k in range(unb.shape[0]):
         node = int(unb[k, 0])
         mu, e, ph = unb[k, 1], unb[k, 2], unb[k, 3]
@@ -250,26 +259,28 @@ def inertial_forces(xq, vq, aq, model, vp, ap, theta, out, jac, ca, cv, cx, want
         w = vp[it]
         a = ap[it]
         me = mu * e
-        out[iu] -= me * (a * s + w * w * c)
-        out[iv] -= me * (-a * c + w * w * s)
-        out[it] -= me * (ap[iu] * s - ap[iv] * c)
+        out[iu] -= wa * me * a * s + wv * me * w * w * c
+        out[iv] -= -wa * me * a * c + wv * me * w * w * s
+        out[it] -= wa * me * (ap[iu] * s - ap[iv] * c)
         if want_jac:
-            _jadd(jac, kl, iu, it, -ca * me * s - cv * 2.0 * me * w * c - cx * me * (a * c - w * w * s))
-            _jadd(jac, kl, iv, it, ca * me * c - cv * 2.0 * me * w * s - cx * me * (a * s + w * w * c))
-            _jadd(jac, kl, it, iu, -ca * me * s)
-            _jadd(jac, kl, it, iv, ca * me * c)
-            _jadd(jac, kl, it, it, -cx * me * (ap[iu] * c + ap[iv] * s))
+            _jadd(jac, kl, iu, it, -wa * (ca * me * s + cx * me * a * c)
+                  + wv * (-cv * 2.0 * me * w * c + cx * me * w * w * s))
+            _jadd(jac, kl, iv, it, wa * (ca * me * c - cx * me * a * s)
+                  - wv * (cv * 2.0 * me * w * s + cx * me * w * w * c))
+            _jadd(jac, kl, it, iu, -wa * ca * me * s)
+            _jadd(jac, kl, it, iv, wa * ca * me * c)
+            _jadd(jac, kl, it, it, -wa * cx * me * (ap[iu] * c + ap[iv] * s))
 
 
 @nb.njit(cache=True)
-def static_jacobian(t, vp, theta, model, jac, cv, cx, weight):
-    """jac += weight (cv ∂f/∂v + cx ∂f/∂x) of static_forces."""
+def static_jacobian(t, vp, theta, model, jac, cv, cx, weight, add_linear=True):
+    """jac += weight (cv ∂f/∂v + cx ∂f/∂x) of static_forces (the constant C, K part if add_linear)."""
     M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z = model
     rows = jac.shape[0]
-    n = jac.shape[1]
-    for r in range(2 * kl + 1):
-        for j in range(n):
-            jac[r, j] += weight * (cv * C[r, j] + cx * K[r, j])
+    if add_linear:
+        for i in range(rows):
+            for r in range(2 * kl + 1):
+                jac[i, r] += weight * (cv * C[i, r] + cx * K[i, r])
     g = drive[7]
     for k in range(unb.shape[0]):
         node = int(unb[k, 0])
@@ -366,11 +377,14 @@ def dissipation_power(vs, C, kl, tmp):
 # --------------------------------------------------------------------------------------------------
 # HHT-α
 @nb.njit(cache=True)
-def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_every_iter,
+def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_every_iter, refactor_every,
             save_every, step_count, save_index, out_x, out_v, out_torque, out_energy, out_time,
             acc_work, fprev, torque_prev):
     """Integrate from t to t_stop with fixed steps dt (HHT-α, Newton on the full residual).
 
+    The iteration matrix is factored at the first step of the call, every `refactor_every` steps and
+    whenever the previous step needed more than 3 iterations (a modified Newton: the converged
+    solution is that of the full residual; only the rate depends on the matrix's age).
     Saves every `save_every` steps (counted by step_count) into the out_* arrays at save_index.
     Returns (status, t, step_count, save_index, iterations); acc_work = [input work, dissipated],
     fprev = α-part of the previous step's forces, torque_prev = [source torque of the last step]."""
@@ -388,7 +402,12 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
     ap = np.empty(n)
     theta = np.empty(n // 6)
     res = np.empty(n)
-    jac = np.empty((2 * kl + 1, n))
+    jac = np.empty((n, 2 * kl + 1))
+    # the constant part of the iteration matrix: M0 + (1 + α)(γh C + βh² K)
+    jac0 = np.empty((n, 2 * kl + 1))
+    for i in range(n):
+        for r in range(2 * kl + 1):
+            jac0[i, r] = M0[i, r] + (1.0 + alpha) * (gamma * dt * C[i, r] + beta * dt * dt * K[i, r])
     xt = np.empty(n)
     vt = np.empty(n)
     xn = np.empty(n)
@@ -399,6 +418,8 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
     anew = np.empty(n)
     total_iter = 0
     nsave = out_time.shape[0]
+    factored = False
+    last_iters = 0
     # powers at the start of the step, for the trapezoidal work and dissipation integrals
     physical(x, v, a, m, xs, vs, vp, ap, theta)
     p_diss0 = dissipation_power(vs, C, kl, tmp)
@@ -423,13 +444,19 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
         for it in range(max_iter):
             total_iter += 1
             physical(xn, vn, anew, m, xs, vs, vp, ap, theta)
-            want = it == 0 or jac_every_iter
+            want = jac_every_iter or (it == 0 and (not factored or last_iters > 3
+                                                   or step_count % refactor_every == 0))
             if want:
-                jac[:, :] = 0.0
+                jac[:, :] = jac0
             for i in range(n):
                 res[i] = fprev[i]
-            inertial_forces(xn, vn, anew, model, vp, ap, theta, res, jac, 1.0, gamma * h, beta * h * h, want)
+            # Negrut et al. (2007): M(q) q̈ at t_{n+1}; every other force, the velocity-dependent
+            # gyroscopic and centrifugal ones included, weighted (1 + α) at t_{n+1} and −α at t_n.
+            inertial_forces(xn, vn, anew, model, vp, ap, theta, res, jac, 1.0, 0.0, beta * h * h, want,
+                            False, 1.0, 0.0)
             stat[:] = 0.0
+            inertial_forces(xn, vn, anew, model, vp, ap, theta, stat, jac, 0.0, gamma * h * (1.0 + alpha),
+                            beta * h * h * (1.0 + alpha), want, False, 0.0, 1.0)
             torque = static_forces(t1, xn, vn, model, xs, vs, vp, theta, stat)
             for i in range(n):
                 res[i] += (1.0 + alpha) * stat[i]
@@ -438,13 +465,14 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
                 torque = res[im] / (1.0 + alpha)
                 res[im] = 0.0
             if want:
-                static_jacobian(t1, vp, theta, model, jac, gamma * h, beta * h * h, 1.0 + alpha)
+                static_jacobian(t1, vp, theta, model, jac, gamma * h, beta * h * h, 1.0 + alpha, False)
                 if prescribed:
                     for j in range(max(0, im - kl), min(n - 1, im + kl) + 1):
-                        jac[kl + im - j, j] = 0.0
-                    jac[kl, im] = 1.0
+                        jac[im, kl + j - im] = 0.0
+                    jac[im, kl] = 1.0
                 if band_lu(jac, kl) < 1e-14:
                     return SINGULAR, t, step_count, save_index, total_iter
+                factored = True
             for i in range(n):
                 res[i] = -res[i]
             band_solve(jac, kl, res)
@@ -460,6 +488,7 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
                 dmax = max(dmax, abs(beta * h * h * da))
             if dmax <= newton_tol:
                 converged = True
+                last_iters = it + 1
                 break
         if not converged:
             return NEWTON_FAILED, t, step_count, save_index, total_iter
@@ -470,6 +499,7 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
             a[i] = anew[i]
         physical(x, v, a, m, xs, vs, vp, ap, theta)
         stat[:] = 0.0
+        inertial_forces(x, v, a, model, vp, ap, theta, stat, jac, 0.0, 0.0, 0.0, False, False, 0.0, 1.0)
         tq = static_forces(t1, x, v, model, xs, vs, vp, theta, stat)
         if prescribed:
             stat[im] -= torque   # the ideal source's torque acts as a source torque
@@ -515,7 +545,7 @@ def initial_acceleration(model, t, x, v, out_a):
     vp = np.empty(n)
     ap = np.empty(n)
     theta = np.empty(n // 6)
-    jac = np.zeros((2 * kl + 1, n))
+    jac = np.zeros((n, 2 * kl + 1))
     res = np.zeros(n)
     a0 = np.zeros(n)
     if prescribed:
@@ -527,8 +557,8 @@ def initial_acceleration(model, t, x, v, out_a):
         torque = res[im]
         res[im] = 0.0
         for j in range(max(0, im - kl), min(n - 1, im + kl) + 1):
-            jac[kl + im - j, j] = 0.0
-        jac[kl, im] = 1.0
+            jac[im, kl + j - im] = 0.0
+        jac[im, kl] = 1.0
     if band_lu(jac, kl) < 1e-14:
         return SINGULAR, 0.0
     for i in range(n):

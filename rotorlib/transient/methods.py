@@ -37,6 +37,7 @@ class HHT:
     newton_tol: float = 1e-13
     max_iterations: int = 10
     jacobian_every_iteration: bool = False
+    refactor_every: int = 8
 
     def __post_init__(self):
         if isinstance(self.alpha, bool) or not isinstance(self.alpha, (int, float)) or \
@@ -50,6 +51,9 @@ class HHT:
         if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int) or \
                 not 1 <= self.max_iterations <= 100:
             raise ValueError(f"HHT max_iterations = {self.max_iterations!r}; expected an integer in [1, 100]")
+        if isinstance(self.refactor_every, bool) or not isinstance(self.refactor_every, int) or \
+                not 1 <= self.refactor_every <= 10000:
+            raise ValueError(f"HHT refactor_every = {self.refactor_every!r}; expected an integer in [1, 10000] steps")
 
     @property
     def beta(self) -> float:

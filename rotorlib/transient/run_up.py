@@ -95,6 +95,16 @@ def _drive(rotor: Rotor, source):
     return drive, tuple(np.ascontiguousarray(a, dtype=float) for a in tab), top
 
 
+def row_band(ab: np.ndarray, kl: int) -> np.ndarray:
+    """LAPACK band storage ab[kl + i − j, j] to the kernels' row storage rows[i, kl + j − i]."""
+    n = ab.shape[1]
+    rows = np.zeros((n, 2 * kl + 1))
+    for d in range(-kl, kl + 1):
+        i = np.arange(max(0, -d), min(n, n - d))
+        rows[i, kl + d] = ab[kl - d, i + d]
+    return rows
+
+
 def build_model(rotor: Rotor, source):
     """The tuple of arrays the kernels read, and the top speed of the source [rad/s]."""
     asm = assemble(rotor)
@@ -102,8 +112,9 @@ def build_model(rotor: Rotor, source):
     unb = np.array([[u.node, u.mass, u.eccentricity, u.phase] for u in rotor.unbalances], dtype=float)
     unb = unb.reshape(len(rotor.unbalances), 4)
     drive, tab, top = _drive(rotor, source)
-    model = (np.ascontiguousarray(asm.mass_band), np.ascontiguousarray(asm.stiffness_band),
-             np.ascontiguousarray(asm.damping_band), int(asm.bandwidth), g_rows, g_cols, g_tz, g_b,
+    kl = int(asm.bandwidth)
+    model = (row_band(asm.mass_band, kl), row_band(asm.stiffness_band, kl), row_band(asm.damping_band, kl),
+             kl, g_rows, g_cols, g_tz, g_b,
              np.ascontiguousarray(asm.gravity_force), unb, drive) + tab
     return model, asm, top
 
@@ -247,6 +258,7 @@ def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source
         stat = np.zeros(n)
         xs, vs, vp, ap, th = (np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n // 6))
         K.physical(x, v, a, m, xs, vs, vp, ap, th)
+        K.inertial_forces(x, v, a, model, vp, ap, th, stat, np.zeros((n, 1)), 0.0, 0.0, 0.0, False, False, 0.0, 1.0)
         tq = K.static_forces(0.0, x, v, model, xs, vs, vp, th, stat)
         if isinstance(source, PrescribedSpeed):
             stat[im] -= torque0
@@ -297,7 +309,7 @@ def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source
             if isinstance(method, HHT):
                 status, t, steps, save_index, it = K.hht_run(
                     model, x, v, a, t, t_stop, dt, method.alpha, method.newton_tol, method.max_iterations,
-                    method.jacobian_every_iteration, save_every, steps, save_index, out_x, out_v, out_torque,
+                    method.jacobian_every_iteration, method.refactor_every, save_every, steps, save_index, out_x, out_v, out_torque,
                     out_energy, out_time, acc_work, fprev, torque_prev)
                 iterations += it
             else:
