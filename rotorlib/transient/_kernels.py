@@ -416,6 +416,8 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
     stat = np.zeros(n)
     tmp = np.zeros(n)
     anew = np.empty(n)
+    xa = np.empty(n)
+    va = np.empty(n)
     total_iter = 0
     nsave = out_time.shape[0]
     factored = False
@@ -443,17 +445,23 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
         torque = 0.0
         for it in range(max_iter):
             total_iter += 1
-            physical(xn, vn, anew, m, xs, vs, vp, ap, theta)
             want = jac_every_iter or (it == 0 and (not factored or last_iters > 3
                                                    or step_count % refactor_every == 0))
             if want:
                 jac[:, :] = jac0
             for i in range(n):
                 res[i] = fprev[i]
-            # Negrut et al. (2007): M(q) q̈ at t_{n+1}; every other force, the velocity-dependent
-            # gyroscopic and centrifugal ones included, weighted (1 + α) at t_{n+1} and −α at t_n.
-            inertial_forces(xn, vn, anew, model, vp, ap, theta, res, jac, 1.0, 0.0, beta * h * h, want,
-                            False, 1.0, 0.0)
+            # a_{n+1} stands for the acceleration at t_{n+1+α}: the configuration-dependent mass terms
+            # are evaluated at q_{n+1+α} = (1 + α) q_{n+1} − α q_n; every other force, the velocity-
+            # dependent gyroscopic and centrifugal ones included, weighted (1 + α) at t_{n+1} and −α at
+            # t_n (with both, HHT keeps its second order on the non-linear model).
+            for i in range(n):
+                xa[i] = (1.0 + alpha) * xn[i] - alpha * x[i]
+                va[i] = (1.0 + alpha) * vn[i] - alpha * v[i]
+            physical(xa, va, anew, m, xs, vs, vp, ap, theta)
+            inertial_forces(xa, va, anew, model, vp, ap, theta, res, jac, 1.0, 0.0,
+                            (1.0 + alpha) * beta * h * h, want, False, 1.0, 0.0)
+            physical(xn, vn, anew, m, xs, vs, vp, ap, theta)
             stat[:] = 0.0
             inertial_forces(xn, vn, anew, model, vp, ap, theta, stat, jac, 0.0, gamma * h * (1.0 + alpha),
                             beta * h * h * (1.0 + alpha), want, False, 0.0, 1.0)

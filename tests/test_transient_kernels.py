@@ -1,0 +1,373 @@
+"""The numba kernels of run_up against plain NumPy.
+
+- the equations of motion (kernel residual = inertial_forces + static_forces) against Lagrange's
+  equations derived here from a NumPy kinetic energy T(q, q̇) written from the physics (shaft fields by
+  Gauss quadrature, rigid disk, lumped coupling, unbalance point mass, motor inertia) and a potential
+  V(q) of the weight of every mass, the elastic and damping forces K q + C q̇ (assembled K, C), with
+  the derivatives taken by complex-step differentiation (exact to round-off):
+  Q = d/dt ∂T/∂q̇ − ∂T/∂q + ∂V/∂q + K q + C q̇ − τ;
+- the kernels' Jacobian against finite differences of the kernel residual;
+- band LU / solve / matvec against SciPy and dense NumPy.
+
+The band storage layout of the kernels is not assumed: matrices are read and written through
+band_matvec probes (see `_dense` and `_to_kernel_band`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+import rotorlib as rl
+from rotorlib.fem.elements import timoshenko_shape
+from rotorlib.transient import _kernels as K
+from rotorlib.transient.run_up import build_model
+
+RPM = 2.0 * math.pi / 60.0
+GX, GW = np.polynomial.legendre.leggauss(6)
+GX, GW = 0.5 * (GX + 1.0), 0.5 * GW
+
+
+# ------------------------------------------------------------------------------------------------
+# a small rotor with every kind of part
+@pytest.fixture(scope="module")
+def rotor():
+    steel = rl.Material("steel", 7810.0, 211e9, 81.2e9)
+    coupling = rl.Coupling(length=0.05, torsional_stiffness=2e4, lateral_stiffness=1e7, tilt_stiffness=1e5,
+                           axial_stiffness=1e7, torsional_damping=0.5, lateral_damping=10.0, tilt_damping=0.1,
+                           axial_damping=10.0, mass=1.0, polar_inertia=0.005, diametral_inertia=0.003)
+    shaft = rl.ShaftSegment(length=0.4, outer_diameter=0.04, material=steel, elements=2, index=1)
+    return rl.Rotor(
+        name="kernel-test",
+        segments=(coupling, shaft),
+        disks=(rl.Disk(2, 8.0, 0.06, 0.035),),
+        bearings=(rl.Bearing(0, kxx=1e8, cxx=100.0, kzz=1e8, czz=100.0, krx=1e6, kry=1e6),
+                  rl.Bearing(1, kxx=1e6, kyy=1.3e6, kxy=2e5, kyx=-1e5, cxx=50.0, cyy=70.0, cxy=5.0, cyx=3.0),
+                  rl.Bearing(3, kxx=2e6, cxx=80.0, krx=1e3, kry=2e3, crx=0.1, cry=0.2)),
+        unbalances=(rl.Unbalance(2, 0.01, 0.05, 0.7), rl.Unbalance(3, 0.004, 0.03, -1.1)),
+        damping=rl.Damping(mass_proportional=3.0, stiffness_proportional=2e-5),
+        motor=rl.Motor(0, characteristic="linear", inertia=0.01, stall_torque=20.0, no_load_speed=4000 * RPM),
+        load=rl.Load(viscous=1e-3, quadratic=2e-6, node=3),
+        gravity=9.81)
+
+
+def _kinetic(rotor, q, qd):
+    """T(q, q̇) in physical DOFs (θz absolute), from the physics, with ωz = θ̇z + θ̇x θy truncated to
+    ½ Ip (θ̇z² + 2 θ̇z θ̇x θy) (the model's small-tilt kinetic energy). Works on complex arrays."""
+    t = 0.0
+    for el in rotor.elements:
+        seg = rotor.segments[el.segment]
+        a, b = 6 * el.left, 6 * el.right
+        if isinstance(seg, rl.Coupling):
+            for n0 in (a, b):
+                u, v, w, tx, ty, tz = (qd[n0 + k] for k in range(6))
+                t = t + 0.25 * seg.mass * (u * u + v * v + w * w) + 0.25 * seg.diametral_inertia * (tx * tx + ty * ty)
+                t = t + 0.25 * seg.polar_inertia * tz * tz + 0.5 * seg.polar_inertia * tz * tx * q[n0 + 4]
+            continue
+        mat = seg.material
+        rho, area, inertia = mat.density, seg.area, seg.area_moment
+        L = el.length
+        phi = 12 * mat.young_modulus * inertia / (seg.shear_coefficient * mat.shear_modulus * area * L * L)
+        ix = [a, a + 4, b, b + 4]                          # (u1, θy1, u2, θy2): θy ≈ ∂u/∂z
+        iy = [a + 1, a + 3, b + 1, b + 3]                  # (v1, θx1, v2, θx2): −θx ≈ ∂v/∂z
+        sgn = np.array([1.0, -1.0, 1.0, -1.0])
+        for xi, wq in zip(GX, GW):
+            nt, _, nr, _ = timoshenko_shape(xi, L, phi)
+
+            def fields(y):
+                sy = sgn * y[iy]
+                return (nt @ y[ix], nt @ sy, (1 - xi) * y[a + 2] + xi * y[b + 2], -(nr @ sy), nr @ y[ix],
+                        (1 - xi) * y[a + 5] + xi * y[b + 5])
+
+            u, v, w, tx, ty, tz = fields(qd)
+            ty_pos = fields(q)[4]
+            t = t + wq * L * (0.5 * rho * area * (u * u + v * v + w * w) + 0.5 * rho * inertia * (tx * tx + ty * ty)
+                              + rho * inertia * (tz * tz + 2.0 * tz * tx * ty_pos))   # ρJ = 2ρI
+    for d in rotor.disks:
+        n0 = 6 * d.node
+        u, v, w, tx, ty, tz = (qd[n0 + k] for k in range(6))
+        t = t + 0.5 * d.mass * (u * u + v * v + w * w) + 0.5 * d.diametral_inertia * (tx * tx + ty * ty)
+        t = t + 0.5 * d.polar_inertia * tz * tz + d.polar_inertia * tz * tx * q[n0 + 4]
+    for ub in rotor.unbalances:
+        n0 = 6 * ub.node
+        th = q[n0 + 5] + ub.phase
+        vx = qd[n0] - ub.eccentricity * qd[n0 + 5] * np.sin(th)
+        vy = qd[n0 + 1] + ub.eccentricity * qd[n0 + 5] * np.cos(th)
+        t = t + 0.5 * ub.mass * (vx * vx + vy * vy + qd[n0 + 2] * qd[n0 + 2])
+    tzm = qd[6 * rotor.motor.node + 5]
+    return t + 0.5 * rotor.motor.inertia * tzm * tzm
+
+
+def _weight_potential(rotor, q):
+    """The weight's potential g Σ m y (y = v, and v + e sin θ for an unbalance)."""
+    g = rotor.gravity
+    pot = 0.0
+    for el in rotor.elements:
+        seg = rotor.segments[el.segment]
+        a, b = 6 * el.left, 6 * el.right
+        if isinstance(seg, rl.Coupling):
+            pot = pot + 0.5 * seg.mass * g * (q[a + 1] + q[b + 1])
+            continue
+        L = el.length
+        mat = seg.material
+        phi = 12 * mat.young_modulus * seg.area_moment / (seg.shear_coefficient * mat.shear_modulus * seg.area * L * L)
+        for xi, wq in zip(GX, GW):
+            nt = timoshenko_shape(xi, L, phi)[0]
+            v = nt @ (np.array([1.0, -1.0, 1.0, -1.0]) * q[[a + 1, a + 3, b + 1, b + 3]])
+            pot = pot + wq * L * mat.density * seg.area * g * v
+    for d in rotor.disks:
+        pot = pot + d.mass * g * q[6 * d.node + 1]
+    for ub in rotor.unbalances:
+        n0 = 6 * ub.node
+        pot = pot + ub.mass * g * (q[n0 + 1] + ub.eccentricity * np.sin(q[n0 + 5] + ub.phase))
+    return pot
+
+
+def _lagrange_residual(rotor, q, qd, qdd):
+    """Q = d/dt ∂T/∂q̇ − ∂T/∂q + ∂V/∂q + C q̇ − τ by complex steps; returns (Q, the inertial part)."""
+    n = q.size
+    asm = rl.assemble(rotor)
+    kmat, cmat = asm.K.toarray(), asm.C.toarray()
+    h = 1e-30
+    eye = np.eye(n)
+
+    def p(qq, qqd):  # ∂T/∂q̇: T is quadratic in q̇, so the central difference is exact for any step
+        return np.array([(_kinetic(rotor, qq, qqd + eye[j]) - _kinetic(rotor, qq, qqd - eye[j])) / 2.0
+                         for j in range(n)])
+
+    dpdt = p(q + 1j * h * qd, qd + 1j * h * qdd).imag / h
+    dtdq = np.array([_kinetic(rotor, q + 1j * h * eye[j], qd.astype(complex)).imag / h for j in range(n)])
+    dvdq = np.array([_weight_potential(rotor, q + 1j * h * eye[j]).imag / h for j in range(n)])
+    inertial = dpdt - dtdq
+    tau = np.zeros(n)
+    m, ld = rotor.motor.node, rotor.load.node
+    wm, wl = qd[6 * m + 5], qd[6 * ld + 5]
+    tau[6 * m + 5] += rotor.motor.torque(0.0, wm)
+    tau[6 * ld + 5] -= rotor.load.torque(wl)
+    # the bearings' cross-coupled kxy ≠ kyx make K unsymmetric (not a potential): K q, not ∇½qᵀKq
+    return inertial + kmat @ q + dvdq + cmat @ qd - tau, inertial
+
+
+def _to_state(rotor, y):
+    """Physical θz → the kernels' state: φ at the motor node's slot, twists θz_i − φ elsewhere."""
+    y = np.array(y, dtype=float)
+    im = 6 * rotor.motor_node + 5
+    for k in range(rotor.n_nodes):
+        if 6 * k + 5 != im:
+            y[6 * k + 5] -= y[im]
+    return y
+
+
+def _random_state(rotor, seed=1):
+    rng = np.random.default_rng(seed)
+    n = rotor.n_dof
+    scale_q = np.tile([2e-4, 2e-4, 3e-5, 2e-3, 2e-3, 1e-3], rotor.n_nodes)
+    scale_v = np.tile([5e-2, 5e-2, 1e-2, 0.5, 0.5, 2.0], rotor.n_nodes)
+    scale_a = np.tile([20.0, 20.0, 5.0, 200.0, 200.0, 300.0], rotor.n_nodes)
+    q = scale_q * rng.standard_normal(n)
+    qd = scale_v * rng.standard_normal(n)
+    qdd = scale_a * rng.standard_normal(n)
+    base = np.zeros(n)
+    base[5::6] = 2.3                            # a rotation angle [rad], common to every node
+    vbase = np.zeros(n)
+    vbase[5::6] = 350.0                         # and a speed [rad/s]
+    return q + base, qd + vbase, qdd
+
+
+def _kernel_residual(model, rotor, xq, vq, aq, which="both"):
+    n = rotor.n_dof
+    m = rotor.motor_node
+    xs, vs, vp, ap = (np.empty(n) for _ in range(4))
+    theta = np.empty(rotor.n_nodes)
+    K.physical(xq, vq, aq, m, xs, vs, vp, ap, theta)
+    out = np.zeros(n)
+    jac = np.zeros_like(model[0])
+    if which in ("both", "inertial"):
+        K.inertial_forces(xq, vq, aq, model, vp, ap, theta, out, jac, 1.0, 0.0, 0.0, False)
+    if which in ("both", "static"):
+        K.static_forces(0.0, xq, vq, model, xs, vs, vp, theta, out)
+    return out
+
+
+def _dense(ab, kl, n):
+    """The dense matrix of a kernel band array, column by column through band_matvec."""
+    out = np.zeros((n, n))
+    for j in range(n):
+        e = np.zeros(n)
+        e[j] = 1.0
+        col = np.zeros(n)
+        K.band_matvec(ab, kl, e, col)
+        out[:, j] = col
+    return out
+
+
+def _to_kernel_band(a, kl, shape):
+    """A dense band matrix in the kernels' storage (LAPACK column or row layout, told apart by probing)."""
+    n = a.shape[0]
+    col = np.zeros((2 * kl + 1, n))
+    row = np.zeros((n, 2 * kl + 1))
+    for i in range(n):
+        for j in range(max(0, i - kl), min(n, i + kl + 1)):
+            col[kl + i - j, j] = a[i, j]
+            row[i, kl + j - i] = a[i, j]
+    for ab in (row, col):
+        if ab.shape == tuple(shape) and np.array_equal(_dense(ab, kl, n), a):
+            return ab
+    raise AssertionError("unknown band layout of the kernels")
+
+
+# ------------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def case(rotor):
+    model, asm, _ = build_model(rotor, rotor.motor)
+    q, qd, qdd = _random_state(rotor)
+    ref, ref_inertial = _lagrange_residual(rotor, q, qd, qdd)
+    return dict(model=model, asm=asm, q=q, qd=qd, qdd=qdd, ref=ref, ref_inertial=ref_inertial,
+                xq=_to_state(rotor, q), vq=_to_state(rotor, qd), aq=_to_state(rotor, qdd))
+
+
+def _by_dof_close(actual, desired, rtol, scale=None):
+    """Per DOF kind (u, v, w, θx, θy, θz): |actual − desired| ≤ rtol · max |scale| of that kind
+    (scale defaults to desired)."""
+    scale = desired if scale is None else scale
+    for k, name in enumerate(rl.DOFS):
+        d, a = desired[k::6], actual[k::6]
+        sk = np.max(np.abs(scale[k::6]))
+        assert sk > 0, name
+        assert np.max(np.abs(a - d)) <= rtol * sk, (name, a, d)
+
+
+def test_kernel_model_matrices_match_assembly(rotor, case):
+    """The kernels read the assembled M, K, C (whatever their band layout)."""
+    model, asm, kl = case["model"], case["asm"], case["model"][3]
+    for ab, ref in ((model[0], asm.M), (model[1], asm.K), (model[2], asm.C)):
+        np.testing.assert_allclose(_dense(ab, kl, rotor.n_dof), ref.toarray(), rtol=1e-14, atol=1e-14 * abs(ref).max())
+
+
+def test_kernel_residual_matches_lagrange(rotor, case):
+    res = _kernel_residual(case["model"], rotor, case["xq"], case["vq"], case["aq"])
+    _by_dof_close(res, case["ref"], 1e-9)
+
+
+def test_kernel_nonlinear_inertia_matches_lagrange(rotor, case):
+    """The configuration- and speed-dependent inertial terms alone (gyroscopic, unbalance, the torsional
+    coupling forces): Lagrange's inertial part minus M q̈, against inertial_forces minus M q̈."""
+    m_dense = case["asm"].M.toarray()
+    lin = m_dense @ case["qdd"]
+    ref = case["ref_inertial"] - lin
+    res = _kernel_residual(case["model"], rotor, case["xq"], case["vq"], case["aq"], which="inertial") - lin
+    _by_dof_close(res, ref, 1e-8, scale=np.abs(ref) + 1e-6 * np.abs(case["ref_inertial"]))   # w: none
+    # every kind of nonlinear term is present: θz rows (unbalance torque, ρJ d/dt(θ̇x θy)) and the lateral ones
+    for k in (0, 1, 3, 4, 5):
+        assert np.max(np.abs(ref[k::6])) > 1e-4 * np.max(np.abs(case["ref_inertial"][k::6])), rl.DOFS[k]
+
+
+def test_kernel_static_forces_match(rotor, case):
+    ref = case["ref"] - case["ref_inertial"]
+    res = _kernel_residual(case["model"], rotor, case["xq"], case["vq"], case["aq"], which="static")
+    _by_dof_close(res, ref, 1e-10)
+
+
+@pytest.mark.parametrize("ca, cv, cx", [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (1.0, 2e-5, 1.1e-10)],
+                         ids=["d/da", "d/dv", "d/dx", "HHT-combination"])
+def test_kernel_jacobian_matches_finite_differences(rotor, case, ca, cv, cx):
+    """jac = ca ∂R/∂a + cv ∂R/∂v + cx ∂R/∂x in physical DOFs (a physical increment of the motor's θz
+    moves φ with the other nodes' physical angles fixed, i.e. their twists by −Δφ)."""
+    model = case["model"]
+    n, m, kl = rotor.n_dof, rotor.motor_node, model[3]
+    xq, vq, aq = case["xq"], case["vq"], case["aq"]
+    xs, vs, vp, ap = (np.empty(n) for _ in range(4))
+    theta = np.empty(rotor.n_nodes)
+    K.physical(xq, vq, aq, m, xs, vs, vp, ap, theta)
+    jac = np.zeros_like(model[0])
+    K.inertial_forces(xq, vq, aq, model, vp, ap, theta, np.zeros(n), jac, ca, cv, cx, True)
+    K.static_jacobian(0.0, vp, theta, model, jac, cv, cx, 1.0)
+    jk = _dense(jac, kl, n)
+
+    # R is linear in a and quadratic in v (central differences exact for any step), smooth in x
+    if ca:
+        size = np.tile([20.0, 20.0, 5.0, 200.0, 200.0, 300.0], rotor.n_nodes) / ca
+    elif cv:
+        size = np.tile([5e-2, 5e-2, 1e-2, 0.5, 0.5, 2.0], rotor.n_nodes) / cv
+    else:
+        size = 1e-3 * np.tile([2e-4, 2e-4, 3e-5, 2e-3, 2e-3, 1e-2], rotor.n_nodes) / cx
+    fd = np.zeros((n, n))
+    for j in range(n):
+        d = np.zeros(n)
+        d[j] = 1.0
+        d = d - (d[6 * m + 5] * (np.arange(n) % 6 == 5)) * (np.arange(n) != 6 * m + 5)   # physical → state
+        s = size[j]
+
+        def r(k):
+            return _kernel_residual(model, rotor, xq + cx * k * s * d, vq + cv * k * s * d, aq + ca * k * s * d)
+
+        fd[:, j] = (-r(2) + 8 * r(1) - 8 * r(-1) + r(-2)) / (12 * s)
+    rowmax = np.max(np.abs(fd), axis=1, keepdims=True)
+    tol = 1e-6 * np.abs(fd) + 1e-9 * rowmax
+    bad = np.abs(jk - fd) > tol
+    assert not bad.any(), [(i, j, jk[i, j], fd[i, j]) for i, j in zip(*np.nonzero(bad))][:10]
+    assert np.count_nonzero(np.abs(fd) > 1e-9 * rowmax) > n          # a real matrix, not a diagonal
+
+
+# ------------------------------------------------------------------------------------------------
+# band algebra
+@pytest.fixture(scope="module")
+def band_case(case):
+    rng = np.random.default_rng(7)
+    n, kl = 31, 4
+    a = np.zeros((n, n))
+    for i in range(n):
+        for j in range(max(0, i - kl), min(n, i + kl + 1)):
+            a[i, j] = rng.standard_normal()
+        a[i, i] += 4.0 * kl * (1.0 + rng.random())       # LU without pivoting: diagonally dominant
+    like, kl_model = case["model"][0], case["model"][3]
+    column_layout = like.shape[0] == 2 * kl_model + 1          # LAPACK ab[kl + i − j, j]; else rows
+    return a, kl, _to_kernel_band(a, kl, (2 * kl + 1, n) if column_layout else (n, 2 * kl + 1))
+
+
+def test_band_matvec(band_case):
+    a, kl, ab = band_case
+    x = np.random.default_rng(3).standard_normal(a.shape[0])
+    out = np.ones(a.shape[0])
+    K.band_matvec(ab, kl, x, out)
+    np.testing.assert_allclose(out, 1.0 + a @ x, rtol=1e-13, atol=1e-13)
+
+
+def test_band_lu_solve_against_scipy(band_case):
+    a, kl, ab = band_case
+    n = a.shape[0]
+    b = np.random.default_rng(5).standard_normal(n)
+    lapack = np.zeros((2 * kl + 1, n))
+    for i in range(n):
+        for j in range(max(0, i - kl), min(n, i + kl + 1)):
+            lapack[kl + i - j, j] = a[i, j]
+    ref = sla.solve_banded((kl, kl), lapack, b)
+    np.testing.assert_allclose(ref, np.linalg.solve(a, b), rtol=1e-12)
+    lu = ab.copy()
+    ratio = K.band_lu(lu, kl)
+    x = b.copy()
+    K.band_solve(lu, kl, x)
+    np.testing.assert_allclose(x, ref, rtol=1e-12, atol=1e-14)
+    # the returned pivot ratio: min |U_kk| / max |A_kk| of the unpivoted LU (Doolittle in NumPy)
+    u = a.copy()
+    for k in range(n - 1):
+        u[k + 1:, k:] -= np.outer(u[k + 1:, k] / u[k, k], u[k, k:])
+    assert ratio == pytest.approx(np.min(np.abs(np.diag(u))) / np.max(np.abs(np.diag(a))), rel=1e-12)
+    # several right-hand sides with the same factor
+    for seed in (11, 12):
+        b2 = np.random.default_rng(seed).standard_normal(n)
+        x2 = b2.copy()
+        K.band_solve(lu, kl, x2)
+        np.testing.assert_allclose(a @ x2, b2, rtol=1e-11, atol=1e-12)
+
+
+def test_band_lu_reports_singular(band_case):
+    a, kl, ab = band_case
+    a = a.copy()
+    a[0, :] = 0.0
+    a[:, 0] = 0.0
+    lu = _to_kernel_band(a, kl, ab.shape)
+    assert K.band_lu(lu, kl) == 0.0
