@@ -1,0 +1,93 @@
+"""The reference study's rotor (data/rotors/paper.toml) against the study's published numbers:
+forward 1X critical speeds 2 038 and 20 388 rpm (within 1 %), no other forward lateral 1X
+critical speed in 0–45 000 rpm, and fb1 = 154 Hz (within 2 %) at 20 388 rpm."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import rotorlib as rl
+from rotorlib.modal import campbell, critical_speeds
+
+PAPER = rl.project.projectdir("data", "rotors", "paper.toml")
+CR1, CR2, FB1 = 2038.0, 20388.0, 154.0
+
+
+@pytest.fixture(scope="module")
+def rotor():
+    return rl.load_rotor(PAPER)
+
+
+@pytest.fixture(scope="module")
+def crit(rotor):
+    return critical_speeds(rotor, (0.0, 45000.0), harmonic=1, n_modes=8, n_speeds=91)
+
+
+def _forward_lateral(crit):
+    sel = (crit.whirl.values == "forward") & (crit.kind.values == "lateral")
+    return crit.speed_rpm.values[sel], crit.damping_ratio.values[sel]
+
+
+def test_layout(rotor):
+    kinds = [e.kind for e in rotor.elements]
+    assert kinds[1] == "coupling" and kinds.count("coupling") == 1        # the soft element is element 1
+    assert 10 <= kinds.count("shaft") <= 16
+    assert len(rotor.disks) == 1 and len(rotor.unbalances) == 1
+    assert rotor.unbalances[0].node == rotor.disks[0].node
+    assert rotor.motor is not None and rotor.motor.node == 0 and rotor.motor.characteristic == "linear"
+    assert any(b.kzz > 0 for b in rotor.bearings)
+    assert rotor.gravity == 9.81
+    c = rotor.segments[rotor.elements[1].segment]
+    assert 1e2 <= c.torsional_stiffness <= 1e4
+    assert 0 < rotor.damping.stiffness_proportional <= 1e-5
+
+
+def test_loads_without_sanity_warnings():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        rl.load_rotor(PAPER)
+
+
+def test_two_forward_lateral_critical_speeds(crit):
+    fwd, _ = _forward_lateral(crit)
+    assert len(fwd) == 2, f"forward lateral 1X critical speeds: {fwd}"
+    assert fwd[0] == pytest.approx(CR1, rel=0.01)
+    assert fwd[1] == pytest.approx(CR2, rel=0.01)
+
+
+def test_backward_and_other_crossings_are_labelled(crit):
+    assert set(crit.whirl.values) <= {"forward", "backward", "none"}
+    assert (crit.whirl.values == "backward").any()
+    assert set(crit.kind.values) <= {"lateral", "torsional", "axial", "mixed"}
+    assert np.all(np.diff(crit.speed_rpm.values) > 0)
+    np.testing.assert_allclose(crit.frequency_hz.values, crit.speed_rpm.values / 60.0, rtol=1e-9)
+
+
+def test_fb1_at_second_critical_speed(rotor):
+    camp = campbell(rotor, [CR2], n_modes=8)
+    sel = (camp.whirl.values[0] == "forward") & (camp.kind.values[0] == "lateral")
+    fb1 = np.min(camp.frequency_hz.values[0][sel])
+    assert fb1 == pytest.approx(FB1, rel=0.02)
+
+
+def test_damping_is_modest(crit):
+    _, zeta = _forward_lateral(crit)
+    assert np.all((zeta > 0.005) & (zeta < 0.08)), zeta       # a few %, the 2nd mode not over-damped
+
+
+def test_undamped_critical_speeds_close(rotor, crit):
+    und = critical_speeds(rotor, (0.0, 45000.0), method="undamped", whirl="forward")
+    fwd_und = und.speed_rpm.values[und.kind.values == "lateral"]
+    fwd, _ = _forward_lateral(crit)
+    np.testing.assert_allclose(fwd_und, fwd, rtol=5e-3)
+
+
+def test_tracking_independent_of_speed_grid(rotor):
+    """The same tracked curves on a coarse and a 3× finer grid: no swap between modes."""
+    coarse = campbell(rotor, np.linspace(0, 45000, 31), n_modes=8)
+    fine = campbell(rotor, np.linspace(0, 45000, 91), n_modes=8)
+    np.testing.assert_allclose(fine.frequency_hz.values[::3], coarse.frequency_hz.values, rtol=1e-9)
+    assert (fine.whirl.values[::3] == coarse.whirl.values).all()
