@@ -1,0 +1,123 @@
+"""Plot of a parameter study: the Sommerfeld map (captured / passed over two swept parameters)."""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+
+def _axes(ax):
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    return ax
+
+
+#: units of the parameters of rotorlib.study.sommerfeld_point, for the axis labels
+_UNITS = {"stall_torque": "N·m", "no_load_speed_rpm": "rpm", "unbalance_scale": "× file",
+          "t_end": "s", "critical_speed_rpm": "rpm", "initial_speed_rpm": "rpm"}
+
+
+def _label(ds: xr.Dataset, name: str) -> str:
+    units = ds[name].attrs.get("units") if name in ds.variables else None
+    units = units or _UNITS.get(name)
+    text = name.replace("_", " ")
+    return f"{text} [{units}]" if units and units != "1" else text
+
+
+def plot_sommerfeld_map(ds: xr.Dataset, ax=None, *, x: str | None = None, y: str | None = None,
+                        color: str = "peak_lateral_amplitude", scale: float = 1e3, unit: str = "mm",
+                        captured: str = "captured", cmap: str = "viridis", annotate: bool = True):
+    """Captured / passed map of a study Dataset over its two swept parameters.
+
+    One cell per grid point (evenly spaced, labelled with the parameter values, so uneven grids
+    read well), coloured by ``color`` × ``scale`` (default: peak lateral amplitude in mm); captured
+    points are marked ● (black), passed ones ○ (white), failed points (non-empty ``error``) are grey
+    with ×, and a thick orange line separates captured from passed neighbours (the threshold). ``x`` / ``y``
+    default to the first / second dimension of ``ds`` (a 1-d study gives one row). Returns the Axes.
+    """
+    ax = _axes(ax)
+    dims = list(ds[captured].dims) if captured in ds else list(ds.dims)
+    if not 1 <= len(dims) <= 2:
+        raise ValueError(f"plot_sommerfeld_map needs a study over 1 or 2 parameters, got dims {dims}")
+    x = x or dims[0]
+    y = y or (dims[1] if len(dims) == 2 else None)
+    for name in (x, y):
+        if name is not None and name not in ds.dims:
+            raise ValueError(f"plot_sommerfeld_map: {name!r} is not a dimension of the study "
+                             f"(dims: {list(ds.dims)})")
+    order = [x] + ([y] if y else [])
+
+    def grid(name, fill=np.nan):
+        if name not in ds:
+            return np.full([ds.sizes[d] for d in order], fill)
+        da = ds[name].transpose(*order)
+        return np.asarray(da.values, dtype=float)
+
+    def as_2d(a):  # (nx, ny) -> (ny, nx) for pcolormesh, one row for a 1-d study
+        return a.T if y else a[None, :]
+
+    value = as_2d(grid(color) * scale)
+    cap = as_2d(grid(captured))
+    if "error" in ds:
+        err = ds["error"].transpose(*order).values.astype(str)
+        failed = as_2d(np.char.str_len(err) > 0)
+    else:
+        failed = np.zeros_like(cap, dtype=bool)
+    ny, nx = cap.shape
+    masked = np.ma.masked_invalid(np.where(failed, np.nan, value))
+    mesh = ax.pcolormesh(np.arange(nx + 1) - 0.5, np.arange(ny + 1) - 0.5, masked, cmap=cmap,
+                         shading="flat")
+    if failed.any():
+        ax.pcolormesh(np.arange(nx + 1) - 0.5, np.arange(ny + 1) - 0.5,
+                      np.ma.masked_where(~failed, np.ones_like(value)), cmap="Greys", vmin=0, vmax=3,
+                      shading="flat")
+    cbar = ax.figure.colorbar(mesh, ax=ax)
+    cbar.set_label(f"{color.replace('_', ' ')} [{unit}]" if unit else color.replace("_", " "))
+
+    jj, ii = np.meshgrid(np.arange(ny), np.arange(nx), indexing="ij")
+    ok = ~failed & np.isfinite(cap)
+    styles = ((ok & (cap > 0.5), "black", "white", "captured"),
+              (ok & (cap <= 0.5), "white", "black", "passed"))
+    for mask, face, edge, label in styles:
+        if mask.any():
+            ax.scatter(ii[mask], jj[mask], s=90, marker="o", facecolors=face, edgecolors=edge,
+                       linewidths=1.5, label=label, zorder=3)
+    if failed.any():
+        ax.scatter(ii[failed], jj[failed], s=80, marker="x", color="crimson", label="failed", zorder=3)
+    # the capture threshold: cell edges between a captured and a passed neighbour
+    for j in range(ny):
+        for i in range(nx):
+            if not ok[j, i]:
+                continue
+            if i + 1 < nx and ok[j, i + 1] and (cap[j, i] > 0.5) != (cap[j, i + 1] > 0.5):
+                ax.plot([i + 0.5, i + 0.5], [j - 0.5, j + 0.5], color="orangered", lw=3, zorder=2)
+            if j + 1 < ny and ok[j + 1, i] and (cap[j, i] > 0.5) != (cap[j + 1, i] > 0.5):
+                ax.plot([i - 0.5, i + 0.5], [j + 0.5, j + 0.5], color="orangered", lw=3, zorder=2)
+    if annotate and nx * ny <= 64:
+        finite = value[np.isfinite(value)]
+        mid = 0.5 * (finite.min() + finite.max()) if finite.size else 0.0
+        for j in range(ny):
+            for i in range(nx):
+                if np.isfinite(value[j, i]) and not failed[j, i]:
+                    ax.annotate(f"{value[j, i]:.3g}", (i, j), xytext=(0, -14), textcoords="offset points",
+                                ha="center", fontsize=7, color="black" if value[j, i] > mid else "white")
+
+    ax.set_xticks(np.arange(nx), [f"{v:g}" if isinstance(v, (float, int, np.number)) else str(v)
+                                  for v in ds[x].values])
+    ax.set_xlabel(_label(ds, x))
+    if y:
+        ax.set_yticks(np.arange(ny), [f"{v:g}" if isinstance(v, (float, int, np.number)) else str(v)
+                                      for v in ds[y].values])
+        ax.set_ylabel(_label(ds, y))
+    else:
+        ax.set_yticks([])
+    ax.set_xlim(-0.5, nx - 0.5)
+    ax.set_ylim(-0.5, ny - 0.5)
+    crit = ds.attrs.get("critical_speed_rpm")
+    ax.set_title(f"{ds.attrs.get('study', 'study')}: capture at {float(crit):,.0f} rpm" if crit is not None
+                 else f"{ds.attrs.get('study', 'study')}: captured / passed")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.14), ncol=3, fontsize=8, frameon=False)
+    return ax
