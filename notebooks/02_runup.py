@@ -21,12 +21,13 @@
 rotor_file = "data/rotors/paper.toml"
 stall_torque = 0.0          # N m; 0 keeps the rotor file's value
 no_load_speed_rpm = 0.0     # rpm; 0 keeps the rotor file's value
-t_end = 6.0                 # s
+t_end = 25.0                # s
 method = "HHT"              # "HHT" or "RK45"
 alpha = -0.05               # HHT numerical damping
-dt = 0.0                    # s; 0 lets HHT choose (20 steps per period of 4x the top speed)
+dt = 0.0                    # s; 0 lets HHT choose: 20 steps per period of max_frequency_hz
+max_frequency_hz = 1500.0   # Hz; highest frequency to resolve (4fu at the 2nd critical is 1 360 Hz)
 rtol = 1e-7                 # RK45
-save_dt = 1e-4              # s
+save_dt = 2.5e-4            # s; Nyquist 2 kHz
 critical_speeds_rpm = [2038.0, 20388.0]
 crossing_band = 0.03        # fraction of the critical speed defining the crossing window
 output = "runup"            # results/<output>.nc and results/<output>_ideal.nc
@@ -47,7 +48,8 @@ if stall_torque > 0:
 if no_load_speed_rpm > 0:
     motor = rl.Motor.linear(motor.node, motor.stall_torque, no_load_speed_rpm, motor.inertia)
 rotor = rotor.replace(motor=motor)
-solver = rl.HHT(alpha=alpha, dt=dt or None) if method == "HHT" else rl.RK45(rtol=rtol)
+solver = (rl.HHT(alpha=alpha, dt=dt or None, max_frequency_hz=max_frequency_hz or None) if method == "HHT"
+          else rl.RK45(rtol=rtol))
 disk_node = rotor.disks[0].node
 couplings = rotor.element_index("coupling")
 coupling_element = couplings[0] if couplings else None
