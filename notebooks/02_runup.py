@@ -51,6 +51,9 @@ rotor = rotor.replace(motor=motor)
 solver = (rl.HHT(alpha=alpha, dt=dt or None, max_frequency_hz=max_frequency_hz or None) if method == "HHT"
           else rl.RK45(rtol=rtol))
 disk_node = rotor.disks[0].node
+# the node that whirls most in the 2nd forward mode: the soft support next to the coupling
+support_node = min(b.node for b in rotor.bearings if b.node > rotor.motor_node) if len(rotor.bearings) > 1 \
+    else disk_node
 couplings = rotor.element_index("coupling")
 coupling_element = couplings[0] if couplings else None
 print(rotor.name, f"{rotor.n_nodes} nodes, {rotor.n_dof} DOF; motor", motor)
@@ -70,23 +73,40 @@ for label, ds in (("non-ideal", res), ("ideal", ideal)):
                       for c in critical_speeds_rpm]
     for c, s in zip(critical_speeds_rpm, summary[label]):
         print(f"{label:>9} at {c:>7.0f} rpm: reached={s['reached']}, captured={s['captured']}, "
-              f"time in ±{100 * crossing_band:.0f} % = {s['crossing_time_s']:.3f} s")
+              f"time in ±{100 * crossing_band:.0f} % = {s['crossing_time_s']:.3f} s, peak disk amplitude in "
+              f"that window {1e6 * s['peak_lateral_amplitude_crossing']:.0f} µm")
     amp = rl.lateral_amplitude(ds, disk_node)
     print(f"{label:>9}: peak lateral amplitude at the disk {1e6 * float(amp.max()):.1f} µm, "
           f"energy residual {float(abs(ds.energy_residual).max()):.3g} J of {float(ds.input_work[-1]):.3g} J")
 ratio = float(rl.lateral_amplitude(res, disk_node).max() / rl.lateral_amplitude(ideal, disk_node).max())
-print(f"peak amplitude non-ideal / ideal = {ratio:.2f}")
+print(f"peak disk amplitude over the whole run, non-ideal / ideal = {ratio:.2f}")
+crossing_ratios = [a["peak_lateral_amplitude_crossing"] / b["peak_lateral_amplitude_crossing"]
+                   for a, b in zip(summary["non-ideal"], summary["ideal"])]
+for c, r_ in zip(critical_speeds_rpm, crossing_ratios):
+    print(f"at {c:.0f} rpm: peak disk amplitude non-ideal / ideal = {r_:.3f}")
+
+# %% [markdown]
+# What to read from it: the non-ideal source dwells at the 2nd critical speed (the Sommerfeld
+# effect: the time in the ±band window against the ideal ramp's), while the motor's power goes
+# into the lateral vibration. Whether the *peak* amplitude is larger than under the ideal source
+# depends on how fast the ideal ramp passes: when both passages are slow against the mode's
+# build-up time 1/(ζω), both reach the steady resonance and the peaks agree (ratios printed above);
+# the notebook reports the ratios as they come out, it does not tune them.
 
 # %%
-fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True, constrained_layout=True)
+fig, (ax1, ax2, ax3) = plt.subplots(3, 1, figsize=(8, 9), sharex=True, constrained_layout=True)
 plot_speed_time({"non-ideal source (motor)": res, "ideal source (prescribed ramp)": ideal}, ax1,
                 critical_speeds_rpm=critical_speeds_rpm)
 ax1.set_title(f"{rotor.name}: run-up under T(Ω) = {motor.stall_torque:g} N·m (1 − Ω/Ω0)")
-plot_lateral_amplitude({"non-ideal": res, "ideal": ideal}, disk_node, ax2)
+plot_lateral_amplitude({"non-ideal": res, "ideal": ideal}, disk_node, ax2, scale=1e3, unit="mm")
+ax2.set_ylabel(f"disk (node {disk_node}) [mm]")
+plot_lateral_amplitude({"non-ideal": res, "ideal": ideal}, support_node, ax3, scale=1e3, unit="mm")
+ax3.set_ylabel(f"soft support (node {support_node}) [mm]")
 rl.project.savefig(fig, "speed_time")
 
 # %%
 for ds, suffix in ((res, ""), (ideal, "_ideal")):
     ds.attrs["crossings"] = str(summary["non-ideal" if not suffix else "ideal"])
     ds.attrs["peak_amplitude_ratio_nonideal_to_ideal"] = ratio
+    ds.attrs["crossing_peak_amplitude_ratios_nonideal_to_ideal"] = str(crossing_ratios)
     rl.save(ds, rl.project.resultsdir(f"{output}{suffix}.nc"), overwrite=True)

@@ -18,7 +18,7 @@
 # local noise floor, which of them this simulation shows.
 
 # %% tags=["parameters"]
-runup_dataset = "results/runup.nc"
+runup_dataset = "runup.nc"  # in the results folder, written by 02_runup
 element = -1                # -1: the first coupling element of the rotor
 twist = "corrected"         # "corrected" (Cardan-corrected twist) or "plain" (θz difference)
 window_s = 0.05             # s
@@ -36,7 +36,7 @@ import numpy as np
 import rotorlib as rl
 from rotorlib.plot import plot_components, plot_spectrogram
 
-runup = rl.open(rl.project.projectdir(runup_dataset))
+runup = rl.open(rl.project.resultsdir(runup_dataset))
 kinds = list(runup.element_kind.values)
 if element < 0:
     element = kinds.index("coupling") if "coupling" in kinds else 0

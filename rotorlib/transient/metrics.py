@@ -43,12 +43,15 @@ def crossing_summary(runup: xr.Dataset, critical_speed_rpm: float, *, node: int,
     if element is not None:
         out["peak_torsion"] = float(np.nanmax(np.abs(runup.torsion_corrected.sel(element=element).values)))
     if reached.size == 0:
-        out.update(reached=False, captured=False, crossing_time_s=float("nan"))
+        out.update(reached=False, captured=False, crossing_time_s=float("nan"),
+                   peak_lateral_amplitude_crossing=float("nan"))
         return out
     start = reached[0]
     above = np.nonzero(speed[start:] > hi)[0]
     captured = above.size == 0
     end = len(t) - 1 if captured else start + above[0]
     out.update(reached=True, captured=bool(captured), crossing_time_s=float(t[end] - t[start]),
-               crossing_start_s=float(t[start]))
+               crossing_start_s=float(t[start]),
+               # the vibration of this crossing only: from entering the band to leaving it
+               peak_lateral_amplitude_crossing=float(np.nanmax(amp[start:end + 1])))
     return out

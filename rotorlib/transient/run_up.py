@@ -144,6 +144,17 @@ def static_deflection(rotor: Rotor, asm) -> np.ndarray:
     return x
 
 
+def _check_mass(rotor: Rotor, asm) -> None:
+    """Every DOF must carry inertia: a massless one makes the equations of motion singular."""
+    diag = asm.mass_band[asm.bandwidth]
+    zero = np.nonzero(diag <= 0.0)[0]
+    if zero.size:
+        node, k = divmod(int(zero[0]), 6)
+        raise ValueError(f"rotor {rotor.name!r}: node {node} has no inertia in {DOFS[k]} (it is, e.g., the end of a "
+                         f"massless coupling); give the coupling a mass/inertia, put a disk or a shaft segment on "
+                         f"that node, or a motor inertia for theta_z")
+
+
 def _check_inputs(rotor, t_end, save_dt, initial_speed_rpm):
     if not isinstance(rotor, Rotor):
         raise TypeError(f"run_up() takes a rotorlib.Rotor, got {type(rotor).__name__}")
@@ -212,6 +223,7 @@ def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source
     if not (isinstance(checkpoint_every_s, (int, float)) and checkpoint_every_s > 0):
         raise ValueError(f"checkpoint_every_s = {checkpoint_every_s!r}; expected a positive number of seconds")
     model, asm, top = build_model(rotor, source)
+    _check_mass(rotor, asm)
     warn_aliasing(save_dt, top)
     n = rotor.n_dof
     m = rotor.motor_node
@@ -323,12 +335,13 @@ def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source
                 _write_checkpoint(checkpoint, state())
                 last_checkpoint = now
             if bar is None and (show or (show is None and elapsed > 2.0 and t < 0.5 * t_end)):
-                from tqdm.auto import tqdm
-                bar = tqdm(total=float(t_end), unit="s", desc=f"run_up {rotor.name}", leave=False)
+                from tqdm import tqdm
+                bar = tqdm(total=float(t_end), unit="s", desc=f"run_up {rotor.name}", leave=False,
+                           mininterval=5.0, bar_format="{desc}: {n:.2f}/{total:.2f} s simulated "
+                                                       "[{elapsed}<{remaining}]{postfix}")
             if bar is not None:
-                bar.n = round(min(float(t), float(t_end)), 6)
-                bar.set_postfix(speed_rpm=f"{out_v[save_index - 1, im] / RPM:.0f}")
-                bar.refresh()
+                bar.set_postfix_str(f"{out_v[save_index - 1, im] / RPM:.0f} rpm", refresh=False)
+                bar.update(round(min(float(t), float(t_end)), 6) - bar.n)
     except KeyboardInterrupt:
         status, reason = -1, "interrupted by the user (KeyboardInterrupt)"
     finally:

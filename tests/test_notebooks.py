@@ -1,0 +1,80 @@
+"""Every notebook runs through papermill with its quick parameters, and writes the datasets it
+should — checked on their variables, dims, provenance and one physical number each."""
+
+import json
+
+import numpy as np
+import pytest
+
+import rotorlib as rl
+from rotorlib import pipeline
+
+pytestmark = pytest.mark.skipif(not pipeline.kernel_available(), reason="the 'rotorlib' Jupyter kernel is not "
+                                                                         "installed (make setup installs it)")
+
+PROVENANCE = ("rotorlib_version", "git_commit", "git_dirty", "created", "parameters", "packages", "code_sha256",
+              "notebook", "cache_key")
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    """Run the notebooks in order (03 reads what 02 wrote) into one temporary results folder."""
+    folder = tmp_path_factory.mktemp("nb_results")
+    mp = pytest.MonkeyPatch()
+    mp.setenv("ROTORLIB_RESULTS_DIR", str(folder))
+    runs = {}
+    try:
+        for path in pipeline.discover():
+            runs[path.stem] = pipeline.run_notebook(path.stem, quick=True, force=True)
+    finally:
+        mp.undo()
+    return folder, runs
+
+
+def _open(folder, name):
+    path = folder / name
+    assert path.is_file(), f"{name} was not written"
+    ds = rl.open(path, check=False)
+    for key in PROVENANCE:
+        assert key in ds.attrs, f"{name}: provenance attr {key!r} missing"
+    return ds
+
+
+def test_all_notebooks_ran(results):
+    _, runs = results
+    assert {"01_campbell", "02_runup", "03_torsion_spectrogram"} <= set(runs)
+    failed = {k: r.error for k, r in runs.items() if r.status != "ran"}
+    assert not failed, failed
+
+
+def test_campbell_dataset(results):
+    folder, _ = results
+    camp = _open(folder, "campbell.nc")
+    assert camp.frequency_hz.dims == ("speed_rpm", "mode")
+    assert set(np.unique(camp.whirl.values)) <= {"forward", "backward", "none"}
+    crit = _open(folder, "critical_speeds.nc")
+    forward = crit.speed_rpm.values[(crit.whirl.values == "forward") & (crit.kind.values == "lateral")]
+    # the paper rotor's first forward critical speed (2 038 rpm published; 9 g unbalance: -0.5 %)
+    assert np.min(np.abs(forward - 2038.0)) / 2038.0 < 0.01
+    assert (folder / "figures" / "campbell.png").is_file()
+
+
+def test_runup_datasets(results):
+    folder, _ = results
+    for name in ("runup.nc", "runup_ideal.nc"):
+        ds = _open(folder, name)
+        assert ds.displacement.dims == ("time", "node", "dof")
+        assert ds.attrs["status"] == "completed"
+        # the energy identity closes on the quick run too
+        assert abs(float(ds.energy_residual[-1])) < 1e-3 * abs(float(ds.input_work[-1]))
+    ideal = _open(folder, "runup_ideal.nc")
+    assert json.loads(ideal.attrs["parameters"])["source"]["kind"] == "prescribed_speed"
+    assert (folder / "figures" / "speed_time.png").is_file()
+
+
+def test_spectrogram_dataset(results):
+    folder, _ = results
+    spec = _open(folder, "spectrogram.nc")
+    assert spec.power.dims == ("time", "frequency_hz")
+    assert np.all(spec.power.values >= 0) and np.isfinite(spec.power_db.values).all()
+    assert (folder / "figures" / "spectrogram.png").is_file()
