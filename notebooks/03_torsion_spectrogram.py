@@ -50,26 +50,43 @@ print(f"element {element} ({kinds[element] if kinds else '-'}), {runup.sizes['ti
 spec = rl.spectrogram(signal, window_s=window_s, overlap=overlap, max_frequency_hz=max_frequency_hz)
 tracks = rl.track_components(spec, fu, lines=lines)
 crossing = rl.crossing_summary(runup, critical_speed_rpm, node=int(runup.node.values[0]), band=crossing_band)
-t_fu = np.interp(spec.time.values, runup.time.values, fu.values)
-near = np.abs(t_fu * 60.0 / critical_speed_rpm - 1.0) <= crossing_band
+t_spec = spec.time.values
+speed_spec = np.interp(t_spec, runup.time.values, runup.speed_rpm.values)
+near = np.abs(speed_spec / critical_speed_rpm - 1.0) <= crossing_band
+# where the study places each line: fu and 2fu throughout, fu ± fb1 at and after the 2nd critical
+# crossing (fb1 is the bending frequency *at* that speed), 4fu only while crossing it
+after = (speed_spec >= critical_speed_rpm * (1 - crossing_band)) & (speed_spec <= critical_speed_rpm * 1.25)
+settled = t_spec > t_spec[0] + 2.0          # past the start transient and the 1st critical speed
 presence = {}
 for name in tracks.component.values:
     p = tracks.present.sel(component=name).values.astype(bool)
-    presence[str(name)] = (float(p.mean()), float(p[near].mean()) if near.any() else float("nan"),
-                           float(p[~near].mean()) if (~near).any() else float("nan"))
-    print(f"{name:>7}: present in {100 * presence[str(name)][0]:5.1f} % of windows; "
-          f"{100 * presence[str(name)][1]:5.1f} % near the 2nd critical, {100 * presence[str(name)][2]:5.1f} % elsewhere")
+    frac = lambda mask: float(p[mask].mean()) if mask.any() else float("nan")  # noqa: E731
+    presence[str(name)] = {"all": frac(settled), "near_2nd_critical": frac(near), "elsewhere": frac(settled & ~near),
+                           "at_and_after_2nd_critical": frac(after)}
+    print(f"{name:>7}: present in {100 * presence[str(name)]['all']:5.1f} % of windows after the start; "
+          f"{100 * presence[str(name)]['near_2nd_critical']:5.1f} % within ±{100 * crossing_band:.0f} % of the 2nd "
+          f"critical, {100 * presence[str(name)]['elsewhere']:5.1f} % elsewhere; "
+          f"{100 * presence[str(name)]['at_and_after_2nd_critical']:5.1f} % from it to +25 %")
 
 # %% [markdown]
-# The lines the study reports and this simulation does not show (present in no window) are listed
-# below; the closing note of the project explains why where it is known.
+# The study's claims, checked against the tracked lines (a line counts as shown where it stands
+# 10 dB above the local noise floor in at least half of the windows of its speed range). A claim
+# this simulation does not reproduce is printed as NOT shown; the project notes say why.
 
 # %%
-missing = [name for name, (p, _, _) in presence.items() if p == 0.0]
-print("not shown by this simulation:", ", ".join(missing) if missing else "none")
+claims = {"fu": ("all", 0.5), "2fu": ("all", 0.5), "4fu while crossing": ("near_2nd_critical", 0.5),
+          "fu-fb1": ("at_and_after_2nd_critical", 0.5), "fu+fb1": ("at_and_after_2nd_critical", 0.5)}
+verdict = {}
+for claim, (where, need) in claims.items():
+    name = claim.split()[0]
+    shown = bool(presence[name][where] >= need)
+    verdict[claim] = shown
+    print(f"{claim:>20}: {'shown' if shown else 'NOT shown'} ({100 * presence[name][where]:.0f} % of the windows)")
+if presence["4fu"]["near_2nd_critical"] > 0.5 and presence["4fu"]["elsewhere"] > 0.5:
+    print("4fu is also present away from the 2nd critical speed: not only while crossing it")
 if not near.any():
     print(f"the run-up never comes within ±{100 * crossing_band:.0f} % of {critical_speed_rpm:.0f} rpm: "
-          "4fu at the crossing cannot be judged")
+          "the claims at the crossing cannot be judged")
 
 # %%
 fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 8), constrained_layout=True)
@@ -85,6 +102,6 @@ for name in ("power", "amplitude", "noise_floor", "present", "frequency_hz"):
         out[f"line_{name}" if name != "frequency_hz" else "line_frequency_hz"] = tracks[name].rename(
             {"time": "time"})
 out.attrs.update(runup_dataset=runup_dataset, element=int(element), twist=twist,
-                 presence=str(presence), parameters=str(dict(window_s=window_s, overlap=overlap,
+                 presence=str(presence), verdict=str(verdict), parameters=str(dict(window_s=window_s, overlap=overlap,
                                                              max_frequency_hz=max_frequency_hz, fb1_hz=fb1_hz)))
 rl.save(out, rl.project.resultsdir(f"{output}.nc"), overwrite=True)
