@@ -131,3 +131,19 @@ def test_sanity_messages():
     ok = rl.Rotor(segments=(rl.ShaftSegment(0.5, 0.05, steel, elements=5),),
                   bearings=(rl.Bearing(0, 1e7), rl.Bearing(5, 1e7)))
     assert sanity_warnings(ok) == []
+
+
+def test_auto_checkpoint_in_results_folder(rotor, full, monkeypatch, tmp_path):
+    """By default a stopped run leaves its checkpoint in resultsdir("checkpoints"); resume=True finds
+    it, and a completed run removes it."""
+    monkeypatch.setenv("ROTORLIB_RESULTS_DIR", str(tmp_path))
+    _interrupt_after(monkeypatch, 3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RotorSanityWarning)
+        rl.run_up(rotor, T_END, checkpoint_every_s=1e-9, **ARGS)
+        files = list((tmp_path / "checkpoints").glob("run_up_*.npz"))
+        assert len(files) == 1
+        monkeypatch.setattr(run_up_module.K, "hht_run", _kernels.hht_run)
+        resumed = rl.run_up(rotor, T_END, resume=True, **ARGS)
+    assert _digest(resumed) == _digest(full)
+    assert not files[0].exists()

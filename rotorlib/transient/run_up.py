@@ -197,7 +197,7 @@ def _step_size(method: Method, top_speed, save_dt):
 
 def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source = None,
            save_dt: float = 1e-4, initial_speed_rpm: float = 0.0, static_start: bool = True,
-           progress: Optional[bool] = None, chunk_s: float = 0.5, checkpoint=None,
+           progress: Optional[bool] = None, chunk_s: float = 0.5, checkpoint="auto",
            checkpoint_every_s: float = 60.0, resume=None) -> xr.Dataset:
     """Run-up from rest with the rotation angle as an unknown; the full non-linear model.
 
@@ -207,8 +207,10 @@ def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source
     the part computed so far with attrs status = "interrupted".
 
     `checkpoint` (a path) writes the whole state every `checkpoint_every_s` seconds of wall time and
-    when the run stops early; `resume` (a checkpoint path) continues from it, and the result equals
-    the uninterrupted run's bit for bit.
+    when the run stops early; the default "auto" does so into resultsdir("checkpoints") under a
+    name made of the run's hash, and removes the file when the run completes; None turns it off.
+    `resume` (a checkpoint path, or True for the auto checkpoint of this very run) continues from
+    it, and the result equals the uninterrupted run's bit for bit.
     """
     _check_inputs(rotor, t_end, save_dt, initial_speed_rpm)
     if not isinstance(method, (HHT, RK45, RK4)):
@@ -290,6 +292,16 @@ def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source
             adaptive, rtol, atol, hmin = False, 1.0, 1.0, dt
     ident = _identity(rotor, method, source, t_end, save_dt, initial_speed_rpm, static_start)
     hht = isinstance(method, HHT)
+    auto_path = None
+    if checkpoint == "auto" or resume is True:
+        from ..project import resultsdir
+
+        auto_path = resultsdir("checkpoints", f"run_up_{ident[:20]}.npz")
+    auto = checkpoint == "auto"
+    if auto:
+        checkpoint = auto_path
+    if resume is True:
+        resume = auto_path
 
     def state():
         common = dict(identity=ident, t=t, steps=steps, save_index=save_index, iterations=iterations,
@@ -352,6 +364,8 @@ def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source
         reason = _STATUS_TEXT[status]
     if checkpoint is not None and status != K.OK:
         _write_checkpoint(checkpoint, state())
+    elif auto and status == K.OK and checkpoint.exists():
+        checkpoint.unlink()
     ds = _dataset(rotor, method, source, out_time[:save_index], out_x[:save_index], out_v[:save_index],
                   out_torque[:save_index], out_energy[:save_index], dt, save_dt, t_end,
                   initial_speed_rpm, static_start)
