@@ -23,10 +23,12 @@ def lateral_amplitude(runup: xr.Dataset, node: int) -> xr.DataArray:
 
 
 def crossing_summary(runup: xr.Dataset, critical_speed_rpm: float, *, node: int, element: int | None = None,
-                     band: float = 0.03) -> dict:
+                     band: float = 0.03, approach: float = 0.1) -> dict:
     """Capture or passage at a critical speed: captured, time in the ±band window [s], peaks.
 
-    captured: the speed never rises above critical·(1 + band) after reaching critical·(1 − band).
+    reached: the speed came within ±band of the critical speed. captured: it came within
+    `approach` below it and never rose above critical·(1 + band) up to the end of the run — the
+    Sommerfeld capture, which may hold the speed just below the band.
     """
     if not (0 < band < 0.5):
         raise ValueError(f"band = {band!r} is not allowed; expected a fraction in (0, 0.5)")
@@ -42,8 +44,9 @@ def crossing_summary(runup: xr.Dataset, critical_speed_rpm: float, *, node: int,
            "final_speed_rpm": float(speed[-1])}
     if element is not None:
         out["peak_torsion"] = float(np.nanmax(np.abs(runup.torsion_corrected.sel(element=element).values)))
+    came_close = bool(np.nanmax(speed) >= critical_speed_rpm * (1 - approach))
     if reached.size == 0:
-        out.update(reached=False, captured=False, crossing_time_s=float("nan"),
+        out.update(reached=False, captured=came_close, crossing_time_s=float("nan"),
                    peak_lateral_amplitude_crossing=float("nan"))
         return out
     start = reached[0]
