@@ -854,7 +854,10 @@ def sommerfeld_point(rotor_file: str, stall_torque: float, unbalance_scale: floa
         warnings.filterwarnings("ignore", message=r"save_dt = .* Nyquist", category=UserWarning)
         res = run_up(rotor, t_end, method=solver, save_dt=save_dt, initial_speed_rpm=initial_speed_rpm,
                      progress=False)
-    s = crossing_summary(res, critical_speed_rpm, node=disk_node, element=element, band=band)
+    # a run that starts at speed begins with the onset transient of the unbalance response: the
+    # peaks leave out its first 10 %
+    settle = 0.1 * t_end if initial_speed_rpm > 0 else 0.0
+    s = crossing_summary(res, critical_speed_rpm, node=disk_node, element=element, band=band, settle_s=settle)
     nan = float("nan")
     ds = xr.Dataset({
         "captured": ((), np.int64(bool(s["captured"])),

@@ -23,12 +23,13 @@ def lateral_amplitude(runup: xr.Dataset, node: int) -> xr.DataArray:
 
 
 def crossing_summary(runup: xr.Dataset, critical_speed_rpm: float, *, node: int, element: int | None = None,
-                     band: float = 0.03, approach: float = 0.1) -> dict:
+                     band: float = 0.03, approach: float = 0.1, settle_s: float = 0.0) -> dict:
     """Capture or passage at a critical speed: captured, time in the ±band window [s], peaks.
 
     reached: the speed came within ±band of the critical speed. captured: it came within
     `approach` below it and never rose above critical·(1 + band) up to the end of the run — the
-    Sommerfeld capture, which may hold the speed just below the band.
+    Sommerfeld capture, which may hold the speed just below the band. The peaks leave out the
+    first `settle_s` seconds (the start transient of a run that starts at speed).
     """
     if not (0 < band < 0.5):
         raise ValueError(f"band = {band!r} is not allowed; expected a fraction in (0, 0.5)")
@@ -39,11 +40,15 @@ def crossing_summary(runup: xr.Dataset, critical_speed_rpm: float, *, node: int,
     lo, hi = critical_speed_rpm * (1 - band), critical_speed_rpm * (1 + band)
     reached = np.nonzero(speed >= lo)[0]
     amp = lateral_amplitude(runup, node).values
+    settled = t >= t[0] + settle_s
+    if not settled.any():
+        raise ValueError(f"settle_s = {settle_s!r} s leaves no sample of the run (t_end = {t[-1]:g} s)")
     out = {"critical_speed_rpm": float(critical_speed_rpm), "band": float(band),
-           "peak_lateral_amplitude": float(np.nanmax(amp)),
+           "peak_lateral_amplitude": float(np.nanmax(amp[settled])),
            "final_speed_rpm": float(speed[-1])}
     if element is not None:
-        out["peak_torsion"] = float(np.nanmax(np.abs(runup.torsion_corrected.sel(element=element).values)))
+        twist = runup.torsion_corrected.sel(element=element).values
+        out["peak_torsion"] = float(np.nanmax(np.abs(twist[settled])))
     came_close = bool(np.nanmax(speed) >= critical_speed_rpm * (1 - approach))
     if reached.size == 0:
         out.update(reached=False, captured=came_close, crossing_time_s=float("nan"),
