@@ -64,6 +64,7 @@ study: $(STAMP)
 	$(if $(SCHEDULER),ROTORLIB_SCHEDULER=$(SCHEDULER)) $(VPY) -m rotorlib.study run data/studies/$(STUDY).toml $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 
 bench: $(STAMP)
+	@[ -f .venv-peers/.installed ] || { $(PYTHON) -m venv .venv-peers && .venv-peers/bin/pip install --quiet --ignore-requires-python --only-binary=:all: -r benchmarks/requirements-peers.txt && touch .venv-peers/.installed; } || echo "make bench: no ROSS environment (.venv-peers): the ROSS comparisons will be skipped" >&2
 	$(VPY) benchmarks/run.py
 
 # The exact command recorded in the header of environment.lock.

@@ -1,0 +1,151 @@
+"""Benchmark of rotorlib.study on Dask: throughput with 1 and 2 workers, per-task overhead.
+
+    .venv/bin/python benchmarks/bench_study.py [--points-dt 2.5e-5] [--repeat 5]
+
+Not a test: prints a table and asserts nothing. The study is 8 Jeffcott run-ups (4 stall torques
+x 2 unbalance scales, 5 s simulated, HHT); every run recomputes all points (force=True) in a
+temporary folder. Targets: 2 workers >= 1.8x the points per minute of 1 worker; the Dask route
+(submit -> worker -> produce_or_load -> result) < 5 % slower than the same task called directly.
+Saves the numbers to results/benchmarks/study.nc. Timings are noisy on a shared machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import xarray as xr
+
+import rotorlib as rl
+from rotorlib import project
+from rotorlib import study as st
+
+
+def bench_study(dt: float) -> st.Study:
+    return st.study_from_dict({
+        "name": "bench_study",
+        "function": "rotorlib.study:sommerfeld_point",
+        "fixed": {"rotor_file": "data/rotors/jeffcott.toml", "no_load_speed_rpm": 4000.0,
+                  "critical_speed_rpm": 3018.0, "t_end": 5.0, "save_dt": 1e-3, "method": "HHT",
+                  "dt": dt},
+        "grid": {"stall_torque": [8.0, 10.0, 12.0, 16.0], "unbalance_scale": [24.0, 32.0]},
+        "collect": {"quantities": ["captured", "final_speed_rpm"]},
+    }, source="benchmarks/bench_study.py")
+
+
+def _median_time(fn, repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def _load() -> str:
+    try:
+        return " / ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:
+        return "?"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--points-dt", type=float, default=2.5e-5, help="HHT step of each point [s]")
+    parser.add_argument("--repeat", type=int, default=5, help="repetitions of the overhead timing")
+    args = parser.parse_args(argv)
+
+    study = bench_study(args.points_dt)
+    n = len(study.points())
+    tmp = Path(tempfile.mkdtemp(prefix="rotorlib-bench-study-"))
+    print(f"benchmark: {n} points of {study.fixed['t_end']} s simulated (HHT dt = {args.points_dt:g} s), "
+          f"{os.cpu_count()} cores, load average {_load()}")
+
+    rows = {}
+    overhead = {}
+    for workers in (1, 2):
+        t0 = time.perf_counter()
+        cluster, client = st.local_cluster(workers)
+        try:
+            client.run(st._warm_up)
+            start_s = time.perf_counter() - t0
+            t = time.perf_counter()
+            ds = st.run(study, client, progress=False, force=True, results_dir=tmp / f"w{workers}",
+                        verbose=False)
+            wall = time.perf_counter() - t
+            rows[workers] = {"wall_s": wall, "points_per_min": 60.0 * n / wall,
+                             "task_s": float(ds.attrs["task_seconds"]),
+                             "task_cpu_s": float(ds.attrs["task_cpu_seconds"]), "cluster_start_s": start_s,
+                             "failed": int(ds.attrs["points_failed"])}
+            if workers == 1:
+                # one point: the same task called directly in this process, and through Dask
+                point = study.points()[0]
+                ref = study.function
+                st.sommerfeld_point(**point)  # load the numba kernels here too
+                direct_path = tmp / "direct" / st.point_name(point)
+                dask_path = tmp / "dask" / st.point_name(point)
+                dask_path.parent.mkdir(parents=True, exist_ok=True)
+                calls = {
+                    "function_s": lambda: st.sommerfeld_point(**point),
+                    "direct_s": lambda: st._run_point(ref, "function", point, str(direct_path), True),
+                    "dask_s": lambda: client.submit(st._run_point, ref, "function", point,
+                                                    str(dask_path), True, pure=False).result(),
+                }
+                times = {k: [] for k in calls}
+                for _ in range(args.repeat):  # interleaved, so that a change of load hits all three
+                    for k, fn in calls.items():
+                        times[k].append(_median_time(fn, 1))
+                overhead.update({k: statistics.median(v) for k, v in times.items()})
+        finally:
+            client.close()
+            cluster.close()
+
+    ratio = rows[2]["points_per_min"] / rows[1]["points_per_min"]
+    dask_over = overhead["dask_s"] / overhead["direct_s"] - 1.0
+    store_over = overhead["direct_s"] / overhead["function_s"] - 1.0
+    print()
+    print(f"{'workers':>7}  {'wall [s]':>9}  {'points/min':>10}  {'tasks: wall [s]':>15}  "
+          f"{'cpu [s]':>8}  {'cpu/wall':>8}  {'cluster start [s]':>17}  failed")
+    for w, r in rows.items():
+        print(f"{w:>7}  {r['wall_s']:>9.2f}  {r['points_per_min']:>10.1f}  {r['task_s']:>15.2f}  "
+              f"{r['task_cpu_s']:>8.2f}  {r['task_cpu_s'] / r['task_s']:>8.2f}  "
+              f"{r['cluster_start_s']:>17.1f}  {r['failed']:>6}")
+    print(f"speed-up 2 vs 1 worker: {ratio:.2f}x (target >= 1.8x); a task cpu/wall well below 1 means "
+          f"the cores were shared with other processes")
+    print()
+    print(f"{'one point':<44}  {'median [s]':>10}")
+    print(f"{'sommerfeld_point(**point) in this process':<44}  {overhead['function_s']:>10.3f}")
+    print(f"{'+ produce_or_load + save (direct task call)':<44}  {overhead['direct_s']:>10.3f}  "
+          f"({100 * store_over:+.1f} %)")
+    print(f"{'same task through Dask (submit -> result)':<44}  {overhead['dask_s']:>10.3f}  "
+          f"({100 * dask_over:+.1f} % vs direct, target < 5 %)")
+    print(f"load average now {_load()}")
+
+    out = xr.Dataset(
+        {"wall_s": ("workers", [rows[w]["wall_s"] for w in rows], {"units": "s"}),
+         "points_per_minute": ("workers", [rows[w]["points_per_min"] for w in rows]),
+         "sum_of_task_s": ("workers", [rows[w]["task_s"] for w in rows], {"units": "s"}),
+         "sum_of_task_cpu_s": ("workers", [rows[w]["task_cpu_s"] for w in rows], {"units": "s"}),
+         "speedup_2_vs_1": ((), ratio),
+         "function_s": ((), overhead["function_s"], {"units": "s"}),
+         "direct_task_s": ((), overhead["direct_s"], {"units": "s"}),
+         "dask_task_s": ((), overhead["dask_s"], {"units": "s"}),
+         "dask_overhead": ((), dask_over, {"description": "dask_task_s / direct_task_s - 1"})},
+        coords={"workers": list(rows)},
+        attrs={"title": "rotorlib.study benchmark", "points": n, "hht_dt": args.points_dt,
+               "parameters": project.canonical_json({"benchmark": "study", "points": n,
+                                                     "hht_dt": args.points_dt,
+                                                     "repeat": args.repeat}),
+               "cpu_count": os.cpu_count() or 0, "load_average": _load()})
+    path = rl.save(out, project.resultsdir("benchmarks", "study.nc"), overwrite=True)
+    print(f"saved {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
