@@ -65,7 +65,7 @@ import xarray as xr
 
 from . import project
 
-__all__ = ["Study", "load_study", "study_from_dict", "run", "status", "sommerfeld_point",
+__all__ = ["Study", "load_study", "study_from_dict", "run", "status", "sommerfeld_point", "rigid_passage_time",
            "format_summary", "main", "POINT_ERROR_SUFFIX"]
 
 TOP_KEYS = ("name", "description", "function", "notebook", "fixed", "grid", "collect")
@@ -796,6 +796,34 @@ def format_summary(ds: xr.Dataset) -> str:
 _METHODS = ("HHT", "RK45")
 
 
+def rigid_passage_time(rotor, speed_rpm: float, initial_speed_rpm: float = 0.0) -> float:
+    """Time [s] the rotor spinning rigidly (no lateral or torsional vibration) under its motor and
+    load takes from ``initial_speed_rpm`` to ``speed_rpm``; inf if the motor cannot get there.
+
+    J dΩ/dt = T(Ω) − T_load(Ω), with J the rigid polar inertia (θz block of the mass matrix, the
+    motor's inertia and the unbalance masses included) and T the motor's characteristic (linear
+    or table; a torque ramp raises ValueError)."""
+    from .fem import assemble
+    from .model import RPM
+
+    if rotor.motor is None or rotor.motor.characteristic == "ramp":
+        raise ValueError("rigid_passage_time needs a motor whose torque depends on the speed "
+                         "(characteristic linear or table)")
+    idx = np.arange(5, rotor.n_dof, 6)
+    mass = assemble(rotor).M.tocsr()
+    inertia = float(mass[idx][:, idx].sum())
+    w0, w1 = initial_speed_rpm * RPM, speed_rpm * RPM
+    if w1 <= w0:
+        return 0.0
+    w = np.linspace(w0, w1, 4001)
+    load = rotor.load
+    drag = 0.0 if load is None else load.viscous * w + load.quadratic * w * np.abs(w)
+    net = np.array([rotor.motor.torque(0.0, x) for x in w]) - drag
+    if np.any(net <= 0.0):
+        return float("inf")
+    return float(np.trapezoid(inertia / net, w))
+
+
 def sommerfeld_point(rotor_file: str, stall_torque: float, unbalance_scale: float,
                      no_load_speed_rpm: float, t_end: float, critical_speed_rpm: float,
                      save_dt: float = 1e-3, method: str = "HHT", dt: float = 0.0,
@@ -810,11 +838,13 @@ def sommerfeld_point(rotor_file: str, stall_torque: float, unbalance_scale: floa
     ``alpha``) or "RK45" (``rtol``), saving every ``save_dt`` [s].
 
     Returns 0-d variables: ``captured`` (1 if the speed came within 10 % below the critical speed
-    and never rose above its ±``band`` window: the Sommerfeld capture; see
-    :func:`rotorlib.crossing_summary`), ``reached``,
+    and never rose above its ±``band`` window — the Sommerfeld capture, see
+    :func:`rotorlib.crossing_summary` — while the rigid rotor would have passed that window by
+    ``t_end``: a motor too weak or a run too short to get there is not a capture), ``reached``,
     ``crossing_time_s``, ``peak_lateral_amplitude`` [m] of the first disk's node,
     ``peak_torsion`` [rad] (corrected twist) of the first coupling element (NaN without one),
-    ``final_speed_rpm``. A diverging run raises :class:`rotorlib.SolverError`.
+    ``final_speed_rpm``, ``rigid_passage_time_s`` (:func:`rigid_passage_time`). A diverging run
+    raises :class:`rotorlib.SolverError`.
     """
     import dataclasses as dc
 
@@ -859,8 +889,12 @@ def sommerfeld_point(rotor_file: str, stall_torque: float, unbalance_scale: floa
     settle = 0.1 * t_end if initial_speed_rpm > 0 else 0.0
     s = crossing_summary(res, critical_speed_rpm, node=disk_node, element=element, band=band, settle_s=settle)
     nan = float("nan")
+    # not a capture if even the rigid rotor (no lateral vibration) could not pass by t_end: a weak
+    # motor or a short run only approaching the critical speed
+    rigid_s = rigid_passage_time(rotor, critical_speed_rpm * (1 + band), initial_speed_rpm)
+    captured = bool(s["captured"]) and rigid_s <= t_end
     ds = xr.Dataset({
-        "captured": ((), np.int64(bool(s["captured"])),
+        "captured": ((), np.int64(captured),
                      {"units": "1", "description": f"1: captured at {critical_speed_rpm:g} rpm "
                                                    f"(the speed never left the +-{band:g} window upwards)"}),
         "reached": ((), np.int64(bool(s["reached"])),
@@ -874,6 +908,9 @@ def sommerfeld_point(rotor_file: str, stall_torque: float, unbalance_scale: floa
                          {"units": "rad", "description": "peak corrected twist of the first coupling element"
                                                          + ("" if element is not None else " (no coupling: NaN)")}),
         "final_speed_rpm": ((), float(s["final_speed_rpm"]), {"units": "rpm"}),
+        "rigid_passage_time_s": ((), float(rigid_s),
+                                 {"units": "s", "description": f"time the rigid rotor (no lateral vibration) "
+                                                               f"takes to pass {1 + band:g} x the critical speed"}),
     })
     ds.attrs.update(
         title=f"Sommerfeld map point of {rotor.name}",
@@ -924,6 +961,10 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("interrupted: the points finished so far are stored; run the same command again to "
+              "resume", file=sys.stderr)
+        return 130
     return 1 if ds.attrs.get("points_failed", 0) else 0
 
 

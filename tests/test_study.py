@@ -323,6 +323,22 @@ def test_scheduler_without_workers():
     assert not list(study.folder().glob("*.nc"))
 
 
+def test_rigid_passage_time_matches_the_closed_form():
+    import rotorlib as rl
+    from rotorlib.model import RPM
+
+    rotor = rl.load_rotor(project.datadir("rotors", "jeffcott.toml"))
+    rotor = rotor.replace(motor=rl.Motor.linear(0, 8.0, 4000.0, rotor.motor.inertia))
+    inertia = 0.05 + 1e-3 + 0.01 * 0.01 ** 2          # disk + motor + m_u e^2
+    b = (8.0 / (4000.0 * RPM) + rotor.load.viscous) / inertia
+    top = 8.0 / inertia / b
+    target = 3108.0 * RPM
+    expected = -np.log((target - top) / (0.0 - top)) / b
+    np.testing.assert_allclose(st.rigid_passage_time(rotor, 3108.0), expected, rtol=1e-6)
+    assert st.rigid_passage_time(rotor, 3108.0, initial_speed_rpm=3200.0) == 0.0
+    assert st.rigid_passage_time(rotor, 4100.0) == float("inf")  # above the no-load speed
+
+
 def test_sommerfeld_point_rejects_bad_arguments():
     base = dict(rotor_file="data/rotors/jeffcott.toml", stall_torque=8.0, unbalance_scale=1.0,
                 no_load_speed_rpm=4000.0, t_end=0.1, critical_speed_rpm=3018.0, save_dt=1e-3)
