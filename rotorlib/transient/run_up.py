@@ -273,12 +273,10 @@ def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source
         xs, vs, vp, ap, th = (np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n // 6))
         K.physical(x, v, a, m, xs, vs, vp, ap, th)
         K.inertial_forces(x, v, a, model, vp, ap, th, stat, np.zeros((n, 1)), 0.0, 0.0, 0.0, False, False, 0.0, 1.0)
-        tq = K.static_forces(0.0, x, v, model, xs, vs, vp, th, stat)
+        K.static_forces(0.0, x, v, model, xs, vs, vp, th, stat)
         if isinstance(source, PrescribedSpeed):
             stat[im] -= torque0
         fprev[:] = -method.alpha * stat
-        drive = model[10]
-        drive[8] = method.alpha
     else:
         y = np.concatenate([x, v, [0.0, 0.0]])
         h = dt
