@@ -257,7 +257,7 @@ def pieces(model, x, v, a, reps, which, h, beta, gamma):
     K.physical(x, v, a, m, xs, vs, vp, ap, th)
     # a factor for the solves: the step's Jacobian, factored once
     K.inertial_forces(x, v, a, model, vp, ap, th, res, jac, 1.0, gamma * h, beta * h * h, True)
-    K.static_jacobian(0.0, vp, th, model, jac, gamma * h, beta * h * h, 1.0)
+    K.static_jacobian(0.0, xs, vs, vp, th, model, jac, gamma * h, beta * h * h, 1.0)
     j0 = jac.copy()
     lu = jac.copy()
     K.band_lu(lu, kl)
@@ -272,7 +272,7 @@ def pieces(model, x, v, a, reps, which, h, beta, gamma):
         elif which == 3:
             K.static_forces(0.0, x, v, model, xs, vs, vp, th, stat)
         elif which == 4:
-            K.static_jacobian(0.0, vp, th, model, jac, gamma * h, beta * h * h, 1.0)
+            K.static_jacobian(0.0, xs, vs, vp, th, model, jac, gamma * h, beta * h * h, 1.0)
         elif which == 5:
             jac[:, :] = j0   # a fresh copy of the unfactored matrix (its cost is subtracted)
             K.band_lu(jac, kl)
@@ -281,7 +281,7 @@ def pieces(model, x, v, a, reps, which, h, beta, gamma):
                 res[i] = 1e-3 * (i % 7)
             K.band_solve(lu, kl, res)
         elif which == 7:
-            acc += K.dissipation_power(vs, model[2], kl, tmp)
+            acc += K.dissipation_power(xs, vs, model[2], kl, tmp, model[14])
         elif which == 8:
             K.energies(x, v, model, en)
             acc += en[0]

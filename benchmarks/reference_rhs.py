@@ -60,7 +60,7 @@ class ReferenceRHS:
     """
 
     def __init__(self, model):
-        (M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z) = model
+        (M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors) = model
         self.kl = kl = int(kl)
         self.f_grav = np.asarray(f_grav, dtype=float)
         self.n = n = self.f_grav.shape[0]
@@ -100,7 +100,24 @@ class ReferenceRHS:
         self.flat_it_u = (kl_ + self.it - self.iu) * n + self.iu
         self.flat_it_v = (kl_ + self.it - self.iv) * n + self.iv
         self._nb = nb_
+        # torsional springs with the Cardan-consistent twist Δc = Δθz + ½ (θx_b − θx_a)(θy_a + θy_b)
+        tors = np.asarray(tors, dtype=float).reshape(-1, 4)
+        ta, tb = 6 * tors[:, 0].astype(np.int64), 6 * tors[:, 1].astype(np.int64)
+        self.t_idx = np.concatenate([tb + 5, ta + 5, tb + 3, ta + 3, ta + 4, tb + 4])
+        self.t_a, self.t_b, self.t_k, self.t_c = ta, tb, tors[:, 2], tors[:, 3]
         self.calls = 0
+
+    def torsion_forces(self, xs, vs):
+        """The corrected twist's spring and dashpot forces beyond K xs + C vs (physics.md §3)."""
+        a, b = self.t_a, self.t_b
+        dx, sy = xs[b + 3] - xs[a + 3], xs[a + 4] + xs[b + 4]
+        dvx, svy = vs[b + 3] - vs[a + 3], vs[a + 4] + vs[b + 4]
+        corr, corr_rate = 0.5 * dx * sy, 0.5 * (dvx * sy + dx * svy)
+        torque = self.t_k * (xs[b + 5] - xs[a + 5] + corr) + self.t_c * (vs[b + 5] - vs[a + 5] + corr_rate)
+        extra = self.t_k * corr + self.t_c * corr_rate
+        vals = np.concatenate([extra, -extra, 0.5 * torque * sy, -0.5 * torque * sy, 0.5 * torque * dx,
+                               0.5 * torque * dx])
+        return np.bincount(self.t_idx, vals, minlength=self.n)
 
     # -- source ---------------------------------------------------------------------------------
     def source_torque(self, t, speed):
@@ -177,6 +194,7 @@ class ReferenceRHS:
         # r0 = residual at a = a0 (a0 = 0 except under a prescribed speed): linear terms
         r0 = self.Cs @ vs
         r0 += self.Ks @ xs
+        r0 += self.torsion_forces(xs, vs)
         r0 -= self.f_grav
         if prescribed:
             r0 += self.M0s @ ap0

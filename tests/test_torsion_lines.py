@@ -168,45 +168,52 @@ def test_fu_line_needs_gravity():
 # 2. 2fu: anisotropic bearings; the Cardan trap
 def test_2fu_line_from_anisotropic_bearings():
     """kyy = 2 kxx makes the unbalance orbit elliptical: its backward part beats with the unbalance
-    phase into a 2fu torque. Isotropic bearings (circular forward whirl, centred disk) give a far
-    weaker 2fu (what remains is the Cardan artefact of the tilts, see the xfail test below)."""
+    phase into a 2fu torque. With isotropic bearings (circular forward whirl, centred disk) the plain
+    twist keeps only the Cardan artefact of the tilt of the coupling's right node (see below), the
+    corrected twist nothing worth the name."""
     iso, aniso = steady(3000.0), steady(3000.0, kyy_factor=2.0)
-    for kind, margin in (("plain", 40.0), ("corrected", 20.0)):
+    for kind, margin in (("plain", 20.0), ("corrected", 60.0)):
         a_iso, a_aniso = harmonics(iso, kind)[2], harmonics(aniso, kind)[2]
         assert db(a_aniso / a_iso) >= margin, (kind, a_aniso, a_iso)
         assert db(a_aniso / noise_amplitude(aniso[kind], aniso["revs"])) >= 60.0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "rotorlib: isotropic bearings, centred disk, no gravity, 3000 rpm: torsion_corrected of the coupling "
-    "shows 2fu = 1.59e-11 rad (only 24 dB below the kyy = 2 kxx case, 2.45e-10; numerical noise ~1e-23; "
-    "plain torsion 3.1e-13). It equals a1^2/4 = 1.62e-11 of the tilt a1 = 8.0e-6 rad of the coupling's "
-    "right node (node 1). The shaft and coupling strain energies use plain theta_z differences, so theta_z "
-    "of every shaft node follows the disk's Cardan angle (Omega t - a_disk^2/4 sin 2 Omega t), and the "
-    "correction 1/2 (dtheta_x)(theta_y1 + theta_y2) then adds node 1's artefact instead of removing one."))
+def _tilt_artefact(case, node):
+    """a_x a_y / 4 of a node's 1X tilts: the 2fu amplitude of its Cardan θz in a circular conical whirl."""
+    d = case["displacement"]
+    ax = line_amplitude(d[:, node, 3], case["fs"], case["fu"])
+    ay = line_amplitude(d[:, node, 4], case["fs"], case["fu"])
+    return ax, ay, ax * ay / 4.0
+
+
 def test_2fu_absent_in_corrected_twist_with_isotropic_bearings():
-    """physics.md §3: a steady circular whirl of an axisymmetric rotor twists nothing; with isotropic
-    bearings and a centred disk the corrected twist has no 2fu above numerical noise."""
+    """physics.md §3: a steady circular whirl of an axisymmetric rotor twists nothing. With isotropic
+    bearings and a centred disk the plain coupling twist shows 2fu = a1²/4 of the tilt a1 of the coupling's
+    right node (node 1; the motor node does not tilt) — θz of the shaft follows its Cardan angle because
+    the strain energy is that of the corrected twist — and the corrected twist shows less than 1e-3 of it.
+    (Before the strain was made Cardan-consistent the corrected twist kept a1²/4, and the plain one ~0.)"""
     iso = steady(3000.0)
-    h = harmonics(iso, "corrected")
-    noise = max(h[1], h[3], h[5], noise_amplitude(iso["corrected"], iso["revs"]))
-    assert h[2] <= 1e3 * noise, (h, noise)
+    ax, ay, artefact = _tilt_artefact(iso, 1)
+    assert ax == pytest.approx(ay, rel=1e-3)          # circular
+    plain, corrected = harmonics(iso, "plain")[2], harmonics(iso, "corrected")[2]
+    assert plain == pytest.approx(artefact, rel=0.02), (plain, artefact)
+    assert corrected <= 1e-3 * artefact, (corrected, artefact)
+    # and the corrected twist's 2fu is at least 80 dB below the anisotropic bearings' 2fu
+    assert db(harmonics(steady(3000.0, kyy_factor=2.0), "corrected")[2] / corrected) >= 80.0
 
 
 def test_cardan_trap_overhung_tilting_disk():
     """A disk on the coupling's right node, overhung beyond its two bearings (nodes 3 and 5), whirls
     conically (isotropic bearings, no gravity): its Cardan θz carries −(a²/4) sin 2Ωt although
     nothing twists. The plain coupling twist shows that 2fu with the amplitude a²/4 of the measured
-    disk tilt a; the corrected twist removes most of it."""
+    disk tilt a; the corrected twist removes it."""
     case = steady(3000.0, disk_node=1, bearing_nodes=(3, 5))
-    d = case["displacement"]
-    ax = line_amplitude(d[:, 1, 3], case["fs"], case["fu"])
-    ay = line_amplitude(d[:, 1, 4], case["fs"], case["fu"])
+    ax, ay, artefact = _tilt_artefact(case, 1)
     assert ax == pytest.approx(ay, rel=1e-3)           # a circular conical whirl
-    artefact = ax * ay / 4.0
     plain, corrected = harmonics(case, "plain")[2], harmonics(case, "corrected")[2]
-    assert plain == pytest.approx(artefact, rel=0.20), (plain, artefact)
-    assert corrected <= plain / 3.0, (plain, corrected)
+    assert plain == pytest.approx(artefact, rel=0.02), (plain, artefact)
+    # ~1e-3 remains: the element strain takes ∫θx'θy dz trapezoidally, the kinetic energy exactly
+    assert corrected <= 1e-2 * plain, (plain, corrected)
 
 
 # ------------------------------------------------------------------------------------------------

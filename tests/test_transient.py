@@ -342,8 +342,12 @@ def test_convergence_order_hht_default_alpha(order_reference):
 # ------------------------------------------------------------------------------------------------
 # HHT against RK45 on a run-up of two_disk
 def test_hht_and_rk45_agree_on_two_disk_run_up(two_disk):
-    """A strong motor takes two_disk from 600 to ~5200 rpm in 0.3 s, through its first critical speeds."""
-    rotor = two_disk.replace(motor=dataclasses.replace(two_disk.motor, stall_torque=2000.0))
+    """A strong motor takes two_disk from 600 to ~5200 rpm in 0.3 s, through its first critical speeds.
+
+    Without gravity: with it, the 2000 N·m transmitted through the sagged shaft bends it sideways
+    (the corrected twist's T ½ Δθx on θy, Greenhill's torque-bending coupling), a quasi-static
+    deflection of ~1 µm that would blur the resonance peak looked for here."""
+    rotor = two_disk.replace(motor=dataclasses.replace(two_disk.motor, stall_torque=2000.0), gravity=0.0)
     kw = dict(save_dt=2e-4, initial_speed_rpm=600.0)
     a = rl.run_up(rotor, 0.3, method=rl.RK45(rtol=1e-9, atol=1e-13), **kw)
     b = rl.run_up(rotor, 0.3, method=rl.HHT(alpha=-0.05, dt=1e-5), **kw)

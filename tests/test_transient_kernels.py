@@ -126,6 +126,31 @@ def _weight_potential(rotor, q):
     return pot
 
 
+def _torsion_terms(rotor, q, qd):
+    """The Cardan-consistent torsion beyond the linear K, C: V = Σ ½ k_t (Δc² − Δ²), R = Σ ½ c_t (Δ̇c² − Δ̇²)
+    with Δc = θz_b − θz_a + ½ (θx_b − θx_a)(θy_a + θy_b) (physics.md §3), k_t = GJ/L of a shaft element or
+    the coupling's, c_t its torsional damping (β k_t for a shaft element). Works on complex arrays."""
+    beta = rotor.damping.stiffness_proportional
+    pot = 0.0
+    ray = 0.0
+    for el in rotor.elements:
+        seg = rotor.segments[el.segment]
+        a, b = 6 * el.left, 6 * el.right
+        if isinstance(seg, rl.Coupling):
+            k, c = seg.torsional_stiffness, seg.torsional_damping
+        else:
+            k = seg.material.shear_modulus * 2.0 * seg.area_moment / el.length
+            c = beta * k
+        plain = q[b + 5] - q[a + 5]
+        corr = plain + 0.5 * (q[b + 3] - q[a + 3]) * (q[a + 4] + q[b + 4])
+        rate = qd[b + 5] - qd[a + 5]
+        corr_rate = rate + 0.5 * ((qd[b + 3] - qd[a + 3]) * (q[a + 4] + q[b + 4])
+                                  + (q[b + 3] - q[a + 3]) * (qd[a + 4] + qd[b + 4]))
+        pot = pot + 0.5 * k * (corr * corr - plain * plain)
+        ray = ray + 0.5 * c * (corr_rate * corr_rate - rate * rate)
+    return pot, ray
+
+
 def _lagrange_residual(rotor, q, qd, qdd):
     """Q = d/dt ∂T/∂q̇ − ∂T/∂q + ∂V/∂q + C q̇ − τ by complex steps; returns (Q, the inertial part)."""
     n = q.size
@@ -140,7 +165,9 @@ def _lagrange_residual(rotor, q, qd, qdd):
 
     dpdt = p(q + 1j * h * qd, qd + 1j * h * qdd).imag / h
     dtdq = np.array([_kinetic(rotor, q + 1j * h * eye[j], qd.astype(complex)).imag / h for j in range(n)])
-    dvdq = np.array([_weight_potential(rotor, q + 1j * h * eye[j]).imag / h for j in range(n)])
+    dvdq = np.array([_weight_potential(rotor, q + 1j * h * eye[j]).imag / h
+                     + _torsion_terms(rotor, q + 1j * h * eye[j], qd.astype(complex))[0].imag / h for j in range(n)])
+    drdqd = np.array([_torsion_terms(rotor, q.astype(complex), qd + 1j * h * eye[j])[1].imag / h for j in range(n)])
     inertial = dpdt - dtdq
     tau = np.zeros(n)
     m, ld = rotor.motor.node, rotor.load.node
@@ -148,7 +175,7 @@ def _lagrange_residual(rotor, q, qd, qdd):
     tau[6 * m + 5] += rotor.motor.torque(0.0, wm)
     tau[6 * ld + 5] -= rotor.load.torque(wl)
     # the bearings' cross-coupled kxy ≠ kyx make K unsymmetric (not a potential): K q, not ∇½qᵀKq
-    return inertial + kmat @ q + dvdq + cmat @ qd - tau, inertial
+    return inertial + kmat @ q + dvdq + cmat @ qd + drdqd - tau, inertial
 
 
 def _to_state(rotor, y):
@@ -284,7 +311,7 @@ def test_kernel_jacobian_matches_finite_differences(rotor, case, ca, cv, cx):
     K.physical(xq, vq, aq, m, xs, vs, vp, ap, theta)
     jac = np.zeros_like(model[0])
     K.inertial_forces(xq, vq, aq, model, vp, ap, theta, np.zeros(n), jac, ca, cv, cx, True)
-    K.static_jacobian(0.0, vp, theta, model, jac, cv, cx, 1.0)
+    K.static_jacobian(0.0, xs, vs, vp, theta, model, jac, cv, cx, 1.0)
     jk = _dense(jac, kl, n)
 
     # R is linear in a and quadratic in v (central differences exact for any step), smooth in x

@@ -6,10 +6,12 @@ i relative to the motor node m, except at the motor node's θz slot, which holds
 whole rotation. So twists (~1e-7 rad) never ride on φ (~1e4 rad). Residuals and Jacobians are written
 in physical DOFs; a physical increment maps back with Δφ = Δθz_m, Δψ_i = Δθz_i − Δθz_m.
 
-`model` is a tuple (M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z):
+`model` is a tuple (M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors):
 band matrices (row band layout ab[i, kl + j − i] = A[i, j], shape (n, 2kl + 1)), the gyroscopic blocks (rows (nb, 4), cols (nb, 4),
 θz index (nb,), B (nb, 4, 4): the trilinear kinetic energy Σ θ̇z δ̇[rows]·B δ[cols]), the weight
-vector, the unbalances (nu, 4: node, mass, eccentricity, phase), the drive parameters and a table.
+vector, the unbalances (nu, 4: node, mass, eccentricity, phase), the drive parameters, a table, and the
+torsional springs of the shaft elements and couplings (ne, 4: left node, right node, k_t, c_t), whose
+strain is the Cardan-consistent twist (see `torsion_forces`).
 
 drive = [code, motor node, p0, p1, load node, viscous, quadratic, gravity, alpha]
 code: 0 linear motor T = p0 (1 − Ω/p1); 1 ramp T = p0 + p1 t; 2 table T(Ω) from (tab_x, tab_y);
@@ -164,16 +166,124 @@ def physical(xq, vq, aq, m, xs, vs, vp, ap, theta):
 
 
 # --------------------------------------------------------------------------------------------------
+# Cardan-consistent torsion of the shaft elements and couplings
+@nb.njit(cache=True)
+def _twist_terms(xs, vs, a, b):
+    """Plain and corrected twist of the element between nodes a and b and their rates.
+
+    With Cardan angles x → y → z the torsional strain is κz = θz' + θx' θy (the z component of the
+    curvature in the body frame, as ωz = θ̇z + θ̇x θy is of the angular velocity; physics.md §2–3);
+    over an element, trapezoidally: Δc = θz_b − θz_a + ½ (θx_b − θx_a)(θy_a + θy_b). A steady
+    conical whirl then strains nothing (its Cardan θz carries −(a²/4) sin 2Ωt, which Δc cancels)."""
+    ia = 6 * a
+    ib = 6 * b
+    dx = xs[ib + 3] - xs[ia + 3]
+    sy = xs[ia + 4] + xs[ib + 4]
+    dvx = vs[ib + 3] - vs[ia + 3]
+    svy = vs[ia + 4] + vs[ib + 4]
+    plain = xs[ib + 5] - xs[ia + 5]
+    plain_rate = vs[ib + 5] - vs[ia + 5]
+    corr = 0.5 * dx * sy
+    corr_rate = 0.5 * (dvx * sy + dx * svy)
+    return plain, plain_rate, corr, corr_rate, dx, sy, dvx, svy
+
+
+@nb.njit(cache=True)
+def _spring_torque(xs, vs, tors, e):
+    """First DOFs of both nodes, k_t, c_t, the torque k_t Δc + c_t Δ̇c of spring e and the twist terms."""
+    a = int(tors[e, 0])
+    b = int(tors[e, 1])
+    k = tors[e, 2]
+    c = tors[e, 3]
+    plain, plain_rate, corr, corr_rate, dx, sy, dvx, svy = _twist_terms(xs, vs, a, b)
+    torque = k * (plain + corr) + c * (plain_rate + corr_rate)
+    return 6 * a, 6 * b, k, c, torque, corr, corr_rate, dx, sy, dvx, svy
+
+
+@nb.njit(cache=True)
+def torsion_forces(xs, vs, tors, out):
+    """out += the torsional spring and dashpot forces of the corrected twist minus their linear part
+    (k_t Δ, c_t Δ̇, already in K x and C v): U = ½ k_t Δc², R = ½ c_t Δ̇c², force (k_t Δc + c_t Δ̇c) ∇Δc."""
+    for e in range(tors.shape[0]):
+        ia, ib, k, c, torque, corr, corr_rate, dx, sy, dvx, svy = _spring_torque(xs, vs, tors, e)
+        extra = k * corr + c * corr_rate
+        out[ib + 5] += extra
+        out[ia + 5] -= extra
+        out[ib + 3] += 0.5 * torque * sy
+        out[ia + 3] -= 0.5 * torque * sy
+        out[ia + 4] += 0.5 * torque * dx
+        out[ib + 4] += 0.5 * torque * dx
+
+
+@nb.njit(cache=True)
+def torsion_jacobian(xs, vs, tors, jac, kl, cv, cx, weight):
+    """jac += weight (cv ∂/∂v + cx ∂/∂x) of torsion_forces, in physical DOFs:
+    (cx k_t + cv c_t)(g gᵀ − e eᵀ) + cx (c_t g (H v)ᵀ + T H), g = ∇Δc, e = ∇Δ, H the Hessian of Δc."""
+    idx = np.empty(6, dtype=np.int64)
+    g = np.empty(6)
+    hv = np.empty(6)
+    for e in range(tors.shape[0]):
+        ia, ib, k, c, torque, corr, corr_rate, dx, sy, dvx, svy = _spring_torque(xs, vs, tors, e)
+        # local order: θx_a, θy_a, θz_a, θx_b, θy_b, θz_b
+        idx[0] = ia + 3
+        idx[1] = ia + 4
+        idx[2] = ia + 5
+        idx[3] = ib + 3
+        idx[4] = ib + 4
+        idx[5] = ib + 5
+        g[0] = -0.5 * sy
+        g[1] = 0.5 * dx
+        g[2] = -1.0
+        g[3] = 0.5 * sy
+        g[4] = 0.5 * dx
+        g[5] = 1.0
+        hv[0] = -0.5 * svy
+        hv[1] = 0.5 * dvx
+        hv[2] = 0.0
+        hv[3] = 0.5 * svy
+        hv[4] = 0.5 * dvx
+        hv[5] = 0.0
+        s = weight * (cx * k + cv * c)
+        for r in range(6):
+            for q in range(6):
+                v = s * g[r] * g[q] + weight * cx * c * g[r] * hv[q]
+                if (r == 2 or r == 5) and (q == 2 or q == 5):
+                    v -= s * g[r] * g[q]       # e eᵀ: the linear part, already in K and C
+                if v != 0.0:
+                    _jadd(jac, kl, idx[r], idx[q], v)
+        # T H: ∂²Δc/∂θx∂θy = ±½
+        wt = weight * cx * torque * 0.5
+        for r, q, sgn in ((3, 1, 1.0), (3, 4, 1.0), (0, 1, -1.0), (0, 4, -1.0)):
+            _jadd(jac, kl, idx[r], idx[q], sgn * wt)
+            _jadd(jac, kl, idx[q], idx[r], sgn * wt)
+
+
+@nb.njit(cache=True)
+def torsion_energy(xs, vs, tors):
+    """The corrected twist's strain energy and dissipation power minus their linear parts [J, W]."""
+    strain = 0.0
+    power = 0.0
+    for e in range(tors.shape[0]):
+        k = tors[e, 2]
+        c = tors[e, 3]
+        plain, plain_rate, corr, corr_rate, dx, sy, dvx, svy = _twist_terms(xs, vs, int(tors[e, 0]), int(tors[e, 1]))
+        strain += k * (plain * corr + 0.5 * corr * corr)
+        power += c * (2.0 * plain_rate * corr_rate + corr_rate * corr_rate)
+    return strain, power
+
+
+# --------------------------------------------------------------------------------------------------
 # residual and Jacobian
 @nb.njit(cache=True)
 def static_forces(t, xq, vq, model, xs, vs, vp, theta, out):
     """out += f(t, x, v): damping, stiffness, weight, unbalance weight torque, source and load torques.
 
     The source torque enters with a minus sign (it is on the right-hand side); returns it [N·m]."""
-    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z = model
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors = model
     n = xq.shape[0]
     band_matvec(C, kl, vs, out)
     band_matvec(K, kl, xs, out)
+    torsion_forces(xs, vs, tors, out)
     for i in range(n):
         out[i] -= f_grav[i]
     g = drive[7]
@@ -197,7 +307,7 @@ def inertial_forces(xq, vq, aq, model, vp, ap, theta, out, jac, ca, cv, cx, want
     """out += wa (M(q) a) + wv h(q, v): the acceleration terms (M0 a and the configuration-dependent
     mass of the gyroscopic and unbalance terms) and the velocity terms (gyroscopic, centrifugal);
     their Jacobian (ca ∂/∂a + cv ∂/∂v + cx ∂/∂q) into jac if asked (M0's only if add_linear)."""
-    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z = model
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors = model
     if wa != 0.0:
         tmp = np.zeros(out.shape[0])
         band_matvec(M0, kl, ap, tmp)
@@ -273,14 +383,15 @@ def inertial_forces(xq, vq, aq, model, vp, ap, theta, out, jac, ca, cv, cx, want
 
 
 @nb.njit(cache=True)
-def static_jacobian(t, vp, theta, model, jac, cv, cx, weight, add_linear=True):
+def static_jacobian(t, xs, vs, vp, theta, model, jac, cv, cx, weight, add_linear=True):
     """jac += weight (cv ∂f/∂v + cx ∂f/∂x) of static_forces (the constant C, K part if add_linear)."""
-    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z = model
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors = model
     rows = jac.shape[0]
     if add_linear:
         for i in range(rows):
             for r in range(2 * kl + 1):
                 jac[i, r] += weight * (cv * C[i, r] + cx * K[i, r])
+    torsion_jacobian(xs, vs, tors, jac, kl, cv, cx, weight)
     g = drive[7]
     for k in range(unb.shape[0]):
         node = int(unb[k, 0])
@@ -315,7 +426,7 @@ def to_state_increment(dphys, m):
 def energies(xq, vq, model, out):
     """out[:] = kinetic, strain, weight potential energy [J], dissipation power [W], and the angular
     momentum conjugate to φ, Σ_i ∂T/∂θ̇z_i [kg·m²/s]."""
-    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z = model
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors = model
     n = xq.shape[0]
     m = int(drive[1])
     xs = np.empty(n)
@@ -355,10 +466,11 @@ def energies(xq, vq, model, out):
         pot += mu * g * e * np.sin(th)
     tmp[:] = 0.0
     band_matvec(K, kl, xs, tmp)
-    strain = 0.5 * np.dot(xs, tmp)
+    tors_strain, tors_power = torsion_energy(xs, vs, tors)
+    strain = 0.5 * np.dot(xs, tmp) + tors_strain
     tmp[:] = 0.0
     band_matvec(C, kl, vs, tmp)
-    dissipation = np.dot(vs, tmp)
+    dissipation = np.dot(vs, tmp) + tors_power
     out[0] = kin
     out[1] = strain
     out[2] = pot
@@ -367,11 +479,11 @@ def energies(xq, vq, model, out):
 
 
 @nb.njit(cache=True)
-def dissipation_power(vs, C, kl, tmp):
-    """vsᵀ C vs [W] for twist-coordinate velocities vs."""
+def dissipation_power(xs, vs, C, kl, tmp, tors):
+    """vsᵀ C vs plus the corrected twists' part [W] for twist coordinates xs, vs."""
     tmp[:] = 0.0
     band_matvec(C, kl, vs, tmp)
-    return np.dot(vs, tmp)
+    return np.dot(vs, tmp) + torsion_energy(xs, vs, tors)[1]
 
 
 # --------------------------------------------------------------------------------------------------
@@ -388,7 +500,7 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
     Saves every `save_every` steps (counted by step_count) into the out_* arrays at save_index.
     Returns (status, t, step_count, save_index, iterations); acc_work = [input work, dissipated],
     fprev = α-part of the previous step's forces, torque_prev = [source torque of the last step]."""
-    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z = model
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors = model
     n = x.shape[0]
     m = int(drive[1])
     im = 6 * m + 5
@@ -424,7 +536,7 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
     last_iters = 0
     # powers at the start of the step, for the trapezoidal work and dissipation integrals
     physical(x, v, a, m, xs, vs, vp, ap, theta)
-    p_diss0 = dissipation_power(vs, C, kl, tmp)
+    p_diss0 = dissipation_power(xs, vs, C, kl, tmp, tors)
     p_in0 = torque_prev[0] * vp[im] - load_torque(vp[6 * ld + 5], drive)[0] * vp[6 * ld + 5]
     while t < t_stop - 1e-12 * dt:
         h = dt
@@ -473,7 +585,7 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
                 torque = res[im] / (1.0 + alpha)
                 res[im] = 0.0
             if want:
-                static_jacobian(t1, vp, theta, model, jac, gamma * h, beta * h * h, 1.0 + alpha, False)
+                static_jacobian(t1, xs, vs, vp, theta, model, jac, gamma * h, beta * h * h, 1.0 + alpha, False)
                 if prescribed:
                     for j in range(max(0, im - kl), min(n - 1, im + kl) + 1):
                         jac[im, kl + j - im] = 0.0
@@ -516,7 +628,7 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
         for i in range(n):
             fprev[i] = -alpha * stat[i]
         torque_prev[0] = torque
-        p_diss1 = dissipation_power(vs, C, kl, tmp)
+        p_diss1 = dissipation_power(xs, vs, C, kl, tmp, tors)
         p_in1 = torque * vp[im] - load_torque(vp[6 * ld + 5], drive)[0] * vp[6 * ld + 5]
         acc_work[0] += 0.5 * h * (p_in0 + p_in1)
         acc_work[1] += 0.5 * h * (p_diss0 + p_diss1)
@@ -543,7 +655,7 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
 @nb.njit(cache=True)
 def initial_acceleration(model, t, x, v, out_a):
     """Solve the equations of motion for the acceleration at a state; returns (status, source torque)."""
-    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z = model
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors = model
     n = x.shape[0]
     m = int(drive[1])
     im = 6 * m + 5
@@ -590,7 +702,7 @@ def initial_acceleration(model, t, x, v, out_a):
 @nb.njit(cache=True)
 def rhs(model, t, y, dy, work):
     """dy/dt of y = (x, v, W, D): a from M(x) a = −(forces); returns status. work = [source torque]."""
-    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z = model
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors = model
     n = (y.shape[0] - 2) // 2
     x = y[:n]
     v = y[n:2 * n]
@@ -608,13 +720,12 @@ def rhs(model, t, y, dy, work):
     theta = np.empty(n // 6)
     physical(x, v, a, m, xs, vs, vp, ap, theta)
     tmp = np.zeros(n)
-    band_matvec(C, kl, vs, tmp)
     for i in range(n):
         dy[i] = v[i]
         dy[n + i] = a[i]
     wl = vp[6 * ld + 5]
     dy[2 * n] = torque * vp[im] - load_torque(wl, drive)[0] * wl
-    dy[2 * n + 1] = np.dot(vs, tmp)
+    dy[2 * n + 1] = dissipation_power(xs, vs, C, kl, tmp, tors)
     work[0] = torque
     return OK
 

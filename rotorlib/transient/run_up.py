@@ -21,6 +21,7 @@ import xarray as xr
 from ..checks import warn_aliasing
 from ..errors import SolverError
 from ..fem import assemble
+from ..fem.assembly import element_matrices
 from ..model import DOFS, RPM, Motor, Rotor
 from . import _kernels as K
 from .methods import HHT, RK4, RK45, FreeSpin, PrescribedSpeed
@@ -62,6 +63,16 @@ def gyroscopic_blocks(rotor: Rotor, asm):
     nb_ = len(rows)
     return (np.array(rows, dtype=np.int64).reshape(nb_, 4), np.array(cols, dtype=np.int64).reshape(nb_, 4),
             np.array(tz, dtype=np.int64).reshape(nb_), np.array(blocks, dtype=float).reshape(nb_, 4, 4))
+
+
+def torsion_springs(rotor: Rotor) -> np.ndarray:
+    """(ne, 4): left node, right node, torsional stiffness k_t [N·m/rad] and damping c_t [N·m·s/rad] of
+    every shaft element and coupling (their θz–θz entries), whose strain the kernels take as the
+    Cardan-consistent twist."""
+    rows = []
+    for e, em in zip(rotor.elements, element_matrices(rotor)):
+        rows.append([e.left, e.right, -em.stiffness[5, 11], -em.damping[5, 11]])
+    return np.array(rows, dtype=float).reshape(len(rows), 4)
 
 
 def _drive(rotor: Rotor, source):
@@ -115,7 +126,7 @@ def build_model(rotor: Rotor, source):
     kl = int(asm.bandwidth)
     model = (row_band(asm.mass_band, kl), row_band(asm.stiffness_band, kl), row_band(asm.damping_band, kl),
              kl, g_rows, g_cols, g_tz, g_b,
-             np.ascontiguousarray(asm.gravity_force), unb, drive) + tab
+             np.ascontiguousarray(asm.gravity_force), unb, drive) + tab + (torsion_springs(rotor),)
     return model, asm, top
 
 
