@@ -281,7 +281,7 @@ def pieces(model, x, v, a, reps, which, h, beta, gamma):
                 res[i] = 1e-3 * (i % 7)
             K.band_solve(lu, kl, res)
         elif which == 7:
-            acc += K.dissipation_power(xs, vs, model[2], kl, tmp, model[14])
+            acc += K.dissipation_power(xs, vs, model)
         elif which == 8:
             K.energies(x, v, model, en)
             acc += en[0]

@@ -60,7 +60,7 @@ class ReferenceRHS:
     """
 
     def __init__(self, model):
-        (M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors) = model
+        (M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors) = model[:15]
         self.kl = kl = int(kl)
         self.f_grav = np.asarray(f_grav, dtype=float)
         self.n = n = self.f_grav.shape[0]

@@ -6,12 +6,15 @@ i relative to the motor node m, except at the motor node's θz slot, which holds
 whole rotation. So twists (~1e-7 rad) never ride on φ (~1e4 rad). Residuals and Jacobians are written
 in physical DOFs; a physical increment maps back with Δφ = Δθz_m, Δψ_i = Δθz_i − Δθz_m.
 
-`model` is a tuple (M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors):
+`model` is a tuple (M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors,
+sp_ptr, sp_idx, sp_val):
 band matrices (row band layout ab[i, kl + j − i] = A[i, j], shape (n, 2kl + 1)), the gyroscopic blocks (rows (nb, 4), cols (nb, 4),
 θz index (nb,), B (nb, 4, 4): the trilinear kinetic energy Σ θ̇z δ̇[rows]·B δ[cols]), the weight
 vector, the unbalances (nu, 4: node, mass, eccentricity, phase), the drive parameters, a table, and the
 torsional springs of the shaft elements and couplings (ne, 4: left node, right node, k_t, c_t), whose
-strain is the Cardan-consistent twist (see `torsion_forces`).
+strain is the Cardan-consistent twist (see `torsion_forces`); last, the non-zeros of M0, K, C in one
+CSR pattern (sp_val rows 0, 1, 2): only 13–20 % of a 6-DOF band is non-zero, so the products that run
+every Newton iteration use it and the band arrays serve the Jacobian.
 
 drive = [code, motor node, p0, p1, load node, viscous, quadratic, gravity, alpha]
 code: 0 linear motor T = p0 (1 − Ω/p1); 1 ramp T = p0 + p1 t; 2 table T(Ω) from (tab_x, tab_y);
@@ -39,6 +42,30 @@ def band_matvec(ab, kl, x, out):
         for j in range(lo, hi + 1):
             s += ab[i, kl + j - i] * x[j]
         out[i] += s
+
+
+@nb.njit(cache=True)
+def csr_matvec(ptr, idx, val, which, x, out, w):
+    """out += w A x for A = val[which] on the CSR pattern (ptr, idx)."""
+    n = ptr.shape[0] - 1
+    for i in range(n):
+        s = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            s += val[which, k] * x[idx[k]]
+        out[i] += w * s
+
+
+@nb.njit(cache=True)
+def csr_quadratic(ptr, idx, val, which, x, y):
+    """xᵀ A y for A = val[which] on the CSR pattern (ptr, idx)."""
+    n = ptr.shape[0] - 1
+    total = 0.0
+    for i in range(n):
+        s = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            s += val[which, k] * y[idx[k]]
+        total += x[i] * s
+    return total
 
 
 @nb.njit(cache=True)
@@ -279,10 +306,10 @@ def static_forces(t, xq, vq, model, xs, vs, vp, theta, out):
     """out += f(t, x, v): damping, stiffness, weight, unbalance weight torque, source and load torques.
 
     The source torque enters with a minus sign (it is on the right-hand side); returns it [N·m]."""
-    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors = model
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors, sp_ptr, sp_idx, sp_val = model
     n = xq.shape[0]
-    band_matvec(C, kl, vs, out)
-    band_matvec(K, kl, xs, out)
+    csr_matvec(sp_ptr, sp_idx, sp_val, 2, vs, out, 1.0)
+    csr_matvec(sp_ptr, sp_idx, sp_val, 1, xs, out, 1.0)
     torsion_forces(xs, vs, tors, out)
     for i in range(n):
         out[i] -= f_grav[i]
@@ -307,12 +334,9 @@ def inertial_forces(xq, vq, aq, model, vp, ap, theta, out, jac, ca, cv, cx, want
     """out += wa (M(q) a) + wv h(q, v): the acceleration terms (M0 a and the configuration-dependent
     mass of the gyroscopic and unbalance terms) and the velocity terms (gyroscopic, centrifugal);
     their Jacobian (ca ∂/∂a + cv ∂/∂v + cx ∂/∂q) into jac if asked (M0's only if add_linear)."""
-    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors = model
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors, sp_ptr, sp_idx, sp_val = model
     if wa != 0.0:
-        tmp = np.zeros(out.shape[0])
-        band_matvec(M0, kl, ap, tmp)
-        for i in range(out.shape[0]):
-            out[i] += wa * tmp[i]
+        csr_matvec(sp_ptr, sp_idx, sp_val, 0, ap, out, wa)
     if want_jac and ca != 0.0 and add_linear:
         for i in range(M0.shape[0]):
             for r in range(2 * kl + 1):
@@ -385,7 +409,7 @@ def inertial_forces(xq, vq, aq, model, vp, ap, theta, out, jac, ca, cv, cx, want
 @nb.njit(cache=True)
 def static_jacobian(t, xs, vs, vp, theta, model, jac, cv, cx, weight, add_linear=True):
     """jac += weight (cv ∂f/∂v + cx ∂f/∂x) of static_forces (the constant C, K part if add_linear)."""
-    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors = model
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors, sp_ptr, sp_idx, sp_val = model
     rows = jac.shape[0]
     if add_linear:
         for i in range(rows):
@@ -426,7 +450,7 @@ def to_state_increment(dphys, m):
 def energies(xq, vq, model, out):
     """out[:] = kinetic, strain, weight potential energy [J], dissipation power [W], and the angular
     momentum conjugate to φ, Σ_i ∂T/∂θ̇z_i [kg·m²/s]."""
-    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors = model
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors, sp_ptr, sp_idx, sp_val = model
     n = xq.shape[0]
     m = int(drive[1])
     xs = np.empty(n)
@@ -437,7 +461,7 @@ def energies(xq, vq, model, out):
     zero = np.zeros(n)
     physical(xq, vq, zero, m, xs, vs, vp, ap, theta)
     tmp = np.zeros(n)
-    band_matvec(M0, kl, vp, tmp)
+    csr_matvec(sp_ptr, sp_idx, sp_val, 0, vp, tmp, 1.0)
     kin = 0.5 * np.dot(vp, tmp)
     momentum = 0.0
     for k in range(n // 6):
@@ -464,13 +488,9 @@ def energies(xq, vq, model, out):
         kin += w * cross
         momentum += cross
         pot += mu * g * e * np.sin(th)
-    tmp[:] = 0.0
-    band_matvec(K, kl, xs, tmp)
     tors_strain, tors_power = torsion_energy(xs, vs, tors)
-    strain = 0.5 * np.dot(xs, tmp) + tors_strain
-    tmp[:] = 0.0
-    band_matvec(C, kl, vs, tmp)
-    dissipation = np.dot(vs, tmp) + tors_power
+    strain = 0.5 * csr_quadratic(sp_ptr, sp_idx, sp_val, 1, xs, xs) + tors_strain
+    dissipation = csr_quadratic(sp_ptr, sp_idx, sp_val, 2, vs, vs) + tors_power
     out[0] = kin
     out[1] = strain
     out[2] = pot
@@ -479,28 +499,32 @@ def energies(xq, vq, model, out):
 
 
 @nb.njit(cache=True)
-def dissipation_power(xs, vs, C, kl, tmp, tors):
+def dissipation_power(xs, vs, model):
     """vsᵀ C vs plus the corrected twists' part [W] for twist coordinates xs, vs."""
-    tmp[:] = 0.0
-    band_matvec(C, kl, vs, tmp)
-    return np.dot(vs, tmp) + torsion_energy(xs, vs, tors)[1]
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors, sp_ptr, sp_idx, sp_val = model
+    return csr_quadratic(sp_ptr, sp_idx, sp_val, 2, vs, vs) + torsion_energy(xs, vs, tors)[1]
 
 
 # --------------------------------------------------------------------------------------------------
 # HHT-α
 @nb.njit(cache=True)
-def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_every_iter, refactor_every,
-            save_every, step_count, save_index, out_x, out_v, out_torque, out_energy, out_time,
+def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_iter, jac_every_iter,
+            refactor_every, save_every, step_count, save_index, out_x, out_v, out_torque, out_energy, out_time,
             acc_work, fprev, torque_prev):
     """Integrate from t to t_stop with fixed steps dt (HHT-α, Newton on the full residual).
 
     The iteration matrix is factored at the first step of the call, every `refactor_every` steps and
     whenever the previous step needed more than 3 iterations (a modified Newton: the converged
     solution is that of the full residual; only the rate depends on the matrix's age).
+    Convergence: err = max_i |Δx_i| / (newton_tol + newton_rtol |x_i|) of the last correction; the
+    step is accepted when err ≤ 1 or, from the second iteration on, when the contraction rate
+    θ = err_k / err_(k−1) says the remaining error θ/(1 − θ) err is ≤ 1 (Hairer & Wanner, Radau5).
+    (Accepting a first correction on a rate measured at earlier steps was tried: it biased the speed
+    of the paper run-up by 1e-5, the rate of one step being a poor guide to the next.)
     Saves every `save_every` steps (counted by step_count) into the out_* arrays at save_index.
     Returns (status, t, step_count, save_index, iterations); acc_work = [input work, dissipated],
     fprev = α-part of the previous step's forces, torque_prev = [source torque of the last step]."""
-    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors = model
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors, sp_ptr, sp_idx, sp_val = model
     n = x.shape[0]
     m = int(drive[1])
     im = 6 * m + 5
@@ -534,20 +558,23 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
     nsave = out_time.shape[0]
     factored = False
     last_iters = 0
+    a_prev = np.zeros(n)
+    have_prev = False
     # powers at the start of the step, for the trapezoidal work and dissipation integrals
     physical(x, v, a, m, xs, vs, vp, ap, theta)
-    p_diss0 = dissipation_power(xs, vs, C, kl, tmp, tors)
+    p_diss0 = dissipation_power(xs, vs, model)
     p_in0 = torque_prev[0] * vp[im] - load_torque(vp[6 * ld + 5], drive)[0] * vp[6 * ld + 5]
     while t < t_stop - 1e-12 * dt:
         h = dt
         t1 = t + h
+        # predictor: the acceleration extrapolated linearly from the last two steps (constant on the
+        # first step of a call), which makes the first Newton correction O(h²) smaller
         for i in range(n):
             xt[i] = x[i] + h * v[i] + h * h * (0.5 - beta) * a[i]
             vt[i] = v[i] + h * (1.0 - gamma) * a[i]
-            xn[i] = xt[i] + beta * h * h * a[i]
-            vn[i] = vt[i] + gamma * h * a[i]
-        for i in range(n):
-            anew[i] = a[i]
+            anew[i] = 2.0 * a[i] - a_prev[i] if have_prev else a[i]
+            xn[i] = xt[i] + beta * h * h * anew[i]
+            vn[i] = vt[i] + gamma * h * anew[i]
         if prescribed:
             pa, pv, pacc = prescribed_motion(t1, tab_x, tab_y, tab_z)
             xn[im] = pa
@@ -555,6 +582,7 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
             anew[im] = pacc
         converged = False
         torque = 0.0
+        err_prev = 0.0
         for it in range(max_iter):
             total_iter += 1
             want = jac_every_iter or (it == 0 and (not factored or last_iters > 3
@@ -597,7 +625,7 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
                 res[i] = -res[i]
             band_solve(jac, kl, res)
             to_state_increment(res, m)
-            dmax = 0.0
+            err = 0.0
             for i in range(n):
                 da = res[i]
                 if not np.isfinite(da):
@@ -605,8 +633,14 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
                 anew[i] += da
                 xn[i] += beta * h * h * da
                 vn[i] += gamma * h * da
-                dmax = max(dmax, abs(beta * h * h * da))
-            if dmax <= newton_tol:
+                err = max(err, abs(beta * h * h * da) / (newton_tol + newton_rtol * abs(xn[i])))
+            done = err <= 1.0
+            if it > 0:
+                rate = err / err_prev if err_prev > 0.0 else 0.0
+                if rate < 1.0:
+                    done = done or rate / (1.0 - rate) * err <= 1.0
+            err_prev = err
+            if done:
                 converged = True
                 last_iters = it + 1
                 break
@@ -614,9 +648,11 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
             return NEWTON_FAILED, t, step_count, save_index, total_iter
         # accept the step
         for i in range(n):
+            a_prev[i] = a[i]
             x[i] = xn[i]
             v[i] = vn[i]
             a[i] = anew[i]
+        have_prev = True
         physical(x, v, a, m, xs, vs, vp, ap, theta)
         stat[:] = 0.0
         inertial_forces(x, v, a, model, vp, ap, theta, stat, jac, 0.0, 0.0, 0.0, False, False, 0.0, 1.0)
@@ -628,7 +664,7 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
         for i in range(n):
             fprev[i] = -alpha * stat[i]
         torque_prev[0] = torque
-        p_diss1 = dissipation_power(xs, vs, C, kl, tmp, tors)
+        p_diss1 = dissipation_power(xs, vs, model)
         p_in1 = torque * vp[im] - load_torque(vp[6 * ld + 5], drive)[0] * vp[6 * ld + 5]
         acc_work[0] += 0.5 * h * (p_in0 + p_in1)
         acc_work[1] += 0.5 * h * (p_diss0 + p_diss1)
@@ -655,7 +691,7 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, max_iter, jac_ever
 @nb.njit(cache=True)
 def initial_acceleration(model, t, x, v, out_a):
     """Solve the equations of motion for the acceleration at a state; returns (status, source torque)."""
-    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors = model
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors, sp_ptr, sp_idx, sp_val = model
     n = x.shape[0]
     m = int(drive[1])
     im = 6 * m + 5
@@ -702,7 +738,7 @@ def initial_acceleration(model, t, x, v, out_a):
 @nb.njit(cache=True)
 def rhs(model, t, y, dy, work):
     """dy/dt of y = (x, v, W, D): a from M(x) a = −(forces); returns status. work = [source torque]."""
-    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors = model
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors, sp_ptr, sp_idx, sp_val = model
     n = (y.shape[0] - 2) // 2
     x = y[:n]
     v = y[n:2 * n]
@@ -725,7 +761,7 @@ def rhs(model, t, y, dy, work):
         dy[n + i] = a[i]
     wl = vp[6 * ld + 5]
     dy[2 * n] = torque * vp[im] - load_torque(wl, drive)[0] * wl
-    dy[2 * n + 1] = dissipation_power(xs, vs, C, kl, tmp, tors)
+    dy[2 * n + 1] = dissipation_power(xs, vs, model)
     work[0] = torque
     return OK
 

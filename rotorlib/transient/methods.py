@@ -28,6 +28,9 @@ class HHT:
     Step rule when `dt` is None: dt = 1 / (points_per_period · f_max), with f_max =
     `max_frequency_hz` if given, else 4 × the top running frequency of the source (its no-load or
     largest prescribed speed), so that 4fu is resolved with `points_per_period` steps per period.
+    Newton stops when the remaining correction of every DOF is below newton_tol + newton_rtol·|x_i|
+    [m, rad] (estimated from the contraction rate; the relative part is what lets the motor angle,
+    ~1e4 rad after a run-up, converge in double precision).
     """
 
     alpha: float = -0.05
@@ -35,6 +38,7 @@ class HHT:
     points_per_period: float = 20.0
     max_frequency_hz: Optional[float] = None
     newton_tol: float = 1e-13
+    newton_rtol: float = 1e-12
     max_iterations: int = 10
     jacobian_every_iteration: bool = False
     refactor_every: int = 8
@@ -48,6 +52,10 @@ class HHT:
         object.__setattr__(self, "max_frequency_hz", _positive("HHT max_frequency_hz", self.max_frequency_hz,
                                                                allow_none=True, upper=1e7))
         object.__setattr__(self, "newton_tol", _positive("HHT newton_tol", self.newton_tol, upper=1.0))
+        if isinstance(self.newton_rtol, bool) or not isinstance(self.newton_rtol, (int, float)) or \
+                not 0.0 <= self.newton_rtol <= 1e-3:
+            raise ValueError(f"HHT newton_rtol = {self.newton_rtol!r} is not allowed; expected a number in [0, 1e-3]")
+        object.__setattr__(self, "newton_rtol", float(self.newton_rtol))
         if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int) or \
                 not 1 <= self.max_iterations <= 100:
             raise ValueError(f"HHT max_iterations = {self.max_iterations!r}; expected an integer in [1, 100]")

@@ -75,6 +75,21 @@ def torsion_springs(rotor: Rotor) -> np.ndarray:
     return np.array(rows, dtype=float).reshape(len(rows), 4)
 
 
+def csr_pattern(bands) -> tuple:
+    """One CSR pattern of the non-zeros of row band matrices: (ptr, idx, values (len(bands), nnz))."""
+    n, width = bands[0].shape
+    kl = (width - 1) // 2
+    nonzero = np.zeros((n, width), dtype=bool)
+    for ab in bands:
+        nonzero |= ab != 0.0
+    rows, offs = np.nonzero(nonzero)            # row-major: sorted by row, then column
+    cols = rows + offs - kl
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(rows, minlength=n), out=ptr[1:])
+    values = np.array([ab[rows, offs] for ab in bands], dtype=float).reshape(len(bands), rows.size)
+    return ptr, cols.astype(np.int64), values
+
+
 def _drive(rotor: Rotor, source):
     """The drive vector and table of the kernels, and the top speed of the source [rad/s]."""
     m = rotor.motor_node
@@ -127,6 +142,7 @@ def build_model(rotor: Rotor, source):
     model = (row_band(asm.mass_band, kl), row_band(asm.stiffness_band, kl), row_band(asm.damping_band, kl),
              kl, g_rows, g_cols, g_tz, g_b,
              np.ascontiguousarray(asm.gravity_force), unb, drive) + tab + (torsion_springs(rotor),)
+    model += csr_pattern(model[:3])
     return model, asm, top
 
 
@@ -341,7 +357,8 @@ def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source
             t_stop = round(t_stop / save_dt) * save_dt
             if isinstance(method, HHT):
                 status, t, steps, save_index, it = K.hht_run(
-                    model, x, v, a, t, t_stop, dt, method.alpha, method.newton_tol, method.max_iterations,
+                    model, x, v, a, t, t_stop, dt, method.alpha, method.newton_tol, method.newton_rtol,
+                    method.max_iterations,
                     method.jacobian_every_iteration, method.refactor_every, save_every, steps, save_index, out_x, out_v, out_torque,
                     out_energy, out_time, acc_work, fprev, torque_prev)
                 iterations += it
