@@ -88,10 +88,14 @@ for c, r_ in zip(critical_speeds_rpm, crossing_ratios):
 # %% [markdown]
 # What to read from it: the non-ideal source dwells at the 2nd critical speed (the Sommerfeld
 # effect: the time in the ±band window against the ideal ramp's), while the motor's power goes
-# into the lateral vibration. Whether the *peak* amplitude is larger than under the ideal source
-# depends on how fast the ideal ramp passes: when both passages are slow against the mode's
-# build-up time 1/(ζω), both reach the steady resonance and the peaks agree (ratios printed above);
-# the notebook reports the ratios as they come out, it does not tune them.
+# into the lateral vibration, and there the ideal source under-estimates the lateral vibration:
+# the ramp passes the lightly damped 2nd mode (ζ ≈ 0.1 %) faster than it builds up (1/(ζω)
+# ≈ 0.5 s), the stalled rotor gives it that time (crossing ratios printed above: ~1.4 at the disk,
+# ~2 at the soft support, with `data/rotors/paper.toml`). At the 1st critical speed it is the other
+# way round: there the motor, with most of its torque left, accelerates faster than the ideal ramp
+# (a linear ramp to the same final speed in the same time) and passes with less vibration. The
+# ratio depends on how fast the ideal ramp passes and on the mode's damping (paper.toml says how
+# they were chosen); the notebook reports the ratios as they come out, it does not tune them.
 
 # %%
 fig, (ax1, ax2, ax3) = plt.subplots(3, 1, figsize=(8, 9), sharex=True, constrained_layout=True)
