@@ -88,6 +88,17 @@ if not near.any():
     print(f"the run-up never comes within ±{100 * crossing_band:.0f} % of {critical_speed_rpm:.0f} rpm: "
           "the claims at the crossing cannot be judged")
 
+# %% [markdown]
+# Reading the verdicts for `data/rotors/paper.toml` (physics.md §3). fu ± fb1 is the beat of the
+# free lateral whirl at fb1 (the forward branch of the 1st mode, 154 Hz at the 2nd critical speed)
+# with the unbalance phase: a *forward* free whirl gives |fu − fb1|, a *backward* one fu + fb1, an
+# elliptical one both. This rotor's bearings are isotropic (kyy = kxx), so the free whirl left by the
+# passage is circular and forward: fu − fb1 stands out at and after the 2nd critical crossing, and
+# fu + fb1 is not shown there: it needs a backward or elliptical free whirl (anisotropic supports),
+# which the study's rotor, showing both, presumably has and this one does not.
+# 4fu, the third-order cascade ∝ unbalance⁴, rises above the floor only while the lateral amplitude is
+# large, i.e. while the rotor dwells at the 2nd critical speed (the Sommerfeld effect), as reported.
+
 # %%
 fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 8), constrained_layout=True)
 plot_spectrogram(spec, ax1, running_frequency_hz=fu, lines=lines, max_frequency_hz=max_frequency_hz)

@@ -409,8 +409,16 @@ def _run_point(target: str, kind: str, params: dict, path: str, force: bool = Fa
                 point_dir = path.with_name(path.name[:-3] + ".d" if path.name.endswith(".nc")
                                            else path.name + ".d")
                 produce = lambda p: _notebook_point(target, p, point_dir)  # noqa: E731
-            produce.__name__ = target
-            _, computed = project.produce_or_load(produce, params, path, force=force)
+            digest = input_files_sha256(params)
+
+            def stamped(p, produce=produce):
+                ds = produce(p)
+                if isinstance(ds, xr.Dataset):
+                    ds.attrs["input_files_sha256"] = digest
+                return ds
+
+            stamped.__name__ = target
+            _, computed = project.produce_or_load(stamped, params, path, force=force)
     except Exception as exc:  # noqa: BLE001 - a failing point is recorded, the study goes on
         seconds = time.perf_counter() - start
         message = f"{type(exc).__name__}: {exc}"
@@ -451,6 +459,31 @@ class _PointState:
     state: str            # "done", "failed" (recorded), "todo"
     error: str = ""
     stale_code: bool = False
+    stale_inputs: bool = False   # stored, but its input files changed since: recomputed
+
+
+def input_files_sha256(params: Mapping[str, Any]) -> str:
+    """SHA-256 of the files a point's parameters name (e.g. ``rotor_file``), "" when none: a stored
+    point whose input files changed since is recomputed (its parameters alone are the same)."""
+    import hashlib
+
+    h = hashlib.sha256()
+    found = False
+    for key in sorted(params):
+        value = params[key]
+        if not isinstance(value, str) or not value or len(value) > 1000:
+            continue
+        try:
+            path = Path(value) if Path(value).is_absolute() else project.projectdir(value)
+            if not path.is_file():
+                continue
+            data = path.read_bytes()
+        except (OSError, ValueError):
+            continue
+        found = True
+        h.update(f"{key}={value}\0".encode())
+        h.update(data)
+    return h.hexdigest() if found else ""
 
 
 def point_name(params: Mapping[str, Any]) -> str:
@@ -465,11 +498,13 @@ def _scan(study: Study, folder: Path, *, force: bool, retry_failed: bool) -> lis
     states = []
     for i, params in enumerate(study.points()):
         path = folder / point_name(params)
-        state, error, stale = "todo", "", False
+        state, error, stale, stale_inputs = "todo", "", False, False
         if not force and path.is_file():
             attrs = project._stored_attrs(path) or {}
             if project._same_parameters(attrs.get("parameters"), params):
                 state, stale = "done", attrs.get("code_sha256") not in (None, code)
+                if attrs.get("input_files_sha256", "") != input_files_sha256(params):
+                    state, stale, stale_inputs = "todo", False, True
         if state == "todo" and not force and not retry_failed:
             marker = error_path(path)
             if marker.is_file():
@@ -480,7 +515,7 @@ def _scan(study: Study, folder: Path, *, force: bool, retry_failed: bool) -> lis
                 if isinstance(rec, dict) and project._same_parameters(
                         project.canonical_json(rec.get("parameters")), params):
                     state, error = "failed", str(rec.get("error", "failed"))
-        states.append(_PointState(i, params, path, state, error, stale))
+        states.append(_PointState(i, params, path, state, error, stale, stale_inputs))
     return states
 
 
@@ -571,6 +606,9 @@ def run(study: Study | str | os.PathLike, client=None, *, scheduler: str | None 
         n_failed_before = sum(s.state == "failed" for s in states)
         say(f"study {study.name}: {len(states)} points, {n_done} stored, {n_failed_before} recorded "
             f"as failed, {len(todo)} to compute -> {folder}")
+        changed = sum(s.stale_inputs for s in states)
+        if changed:
+            say(f"  {changed} stored points are recomputed: the files their parameters name changed since")
         stale = sum(s.stale_code for s in states)
         if stale:
             say(f"  note: {stale} stored points were produced by other rotorlib code (code_sha256); "
@@ -649,7 +687,7 @@ def _submit(study: Study, client, todo: list[_PointState], *, force: bool, progr
     for s in todo:
         s.path.parent.mkdir(parents=True, exist_ok=True)
         key = f"{study.name}-{s.index}-{uuid.uuid4().hex[:8]}"
-        fut = client.submit(_run_point, target, kind, s.params, str(s.path), force, key=key,
+        fut = client.submit(_run_point, target, kind, s.params, str(s.path), force or s.stale_inputs, key=key,
                             pure=False, retries=0)
         futures[fut] = s.index
     outcomes: dict[int, dict] = {}

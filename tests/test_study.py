@@ -137,6 +137,25 @@ def test_resume_runs_only_the_missing_points(client, tmp_path):
     xr.testing.assert_identical(_data(resumed), _data(full))
 
 
+def test_points_are_recomputed_when_their_rotor_file_changes(client, tmp_path):
+    """The parameters name the rotor file, not its content: a stored point whose file changed since is
+    stale and recomputed; an unchanged file reloads everything."""
+    rotor = tmp_path / "jeffcott.toml"
+    rotor.write_text(project.datadir("rotors", "jeffcott.toml").read_text(encoding="utf-8"), encoding="utf-8")
+    data = small_study(name="changed-input", stall_torque=[8.0], unbalance_scale=[1.0, 2.0])
+    data["fixed"]["rotor_file"] = str(rotor)
+    study = st.study_from_dict(data)
+    first = st.run(study, client, progress=False)
+    assert first.attrs["points_run"] == 2
+    assert st.run(study, client, progress=False).attrs["points_run"] == 0
+    rotor.write_text(rotor.read_text(encoding="utf-8").replace("[motor]", "[motor]\n# edited"),
+                     encoding="utf-8")
+    assert st.status(study)["missing"] == 2
+    again = st.run(study, client, progress=False)
+    assert again.attrs["points_run"] == 2 and again.attrs["points_loaded"] == 0
+    xr.testing.assert_identical(_data(again), _data(first))     # a comment: same physics
+
+
 def test_interrupted_run_resumes(client, monkeypatch):
     import time
 
