@@ -733,6 +733,35 @@ def initial_acceleration(model, t, x, v, out_a):
     return OK, torque
 
 
+@nb.njit(cache=True)
+def start_state(model, x, v, alpha, out_a, out_energy, fprev):
+    """Everything run_up needs at t = 0 in one call (one cached entry point to load, not five):
+    the acceleration, the energies, and −α × the forces of the state for HHT's first step.
+    Returns (status, source torque)."""
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors, sp_ptr, sp_idx, sp_val = model
+    n = x.shape[0]
+    m = int(drive[1])
+    status, torque = initial_acceleration(model, 0.0, x, v, out_a)
+    if status != OK:
+        return status, 0.0
+    energies(x, v, model, out_energy)
+    xs = np.empty(n)
+    vs = np.empty(n)
+    vp = np.empty(n)
+    ap = np.empty(n)
+    theta = np.empty(n // 6)
+    stat = np.zeros(n)
+    physical(x, v, out_a, m, xs, vs, vp, ap, theta)
+    inertial_forces(x, v, out_a, model, vp, ap, theta, stat, np.zeros((n, 1)), 0.0, 0.0, 0.0, False, False,
+                    0.0, 1.0)
+    static_forces(0.0, x, v, model, xs, vs, vp, theta, stat)
+    if int(drive[0]) == 3:
+        stat[6 * m + 5] -= torque   # the ideal source's torque acts as a source torque
+    for i in range(n):
+        fprev[i] = -alpha * stat[i]
+    return OK, torque
+
+
 # --------------------------------------------------------------------------------------------------
 # explicit Runge–Kutta
 @nb.njit(cache=True)

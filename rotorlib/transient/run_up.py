@@ -269,7 +269,9 @@ def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source
     else:
         v[im] = initial_speed_rpm * RPM
     a = np.zeros(n)
-    status, torque0 = K.initial_acceleration(model, 0.0, x, v, a)
+    en = np.empty(5)
+    fprev = np.zeros(n)
+    status, torque0 = K.start_state(model, x, v, method.alpha if isinstance(method, HHT) else 0.0, a, en, fprev)
     if status != K.OK:
         raise SolverError(f"run_up could not start: {_STATUS_TEXT[status]} at t = 0", time=0.0, step=dt,
                           reason=_STATUS_TEXT[status])
@@ -279,8 +281,6 @@ def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source
     out_torque = np.full(nsave, np.nan)
     out_energy = np.full((nsave, 6), np.nan)
     out_time = np.full(nsave, np.nan)
-    en = np.empty(5)
-    K.energies(x, v, model, en)
     out_time[0], out_x[0], out_v[0], out_torque[0] = 0.0, x, v, torque0
     out_energy[0] = [en[0], en[1], en[2], 0.0, 0.0, en[4]]
     save_index = 1
@@ -293,17 +293,7 @@ def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source
     counters = np.zeros(3, dtype=np.int64)
     if isinstance(method, HHT):
         acc_work = np.zeros(2)
-        fprev = np.zeros(n)
-        torque_prev = np.array([torque0])
-        # α-part of the initial forces
-        stat = np.zeros(n)
-        xs, vs, vp, ap, th = (np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n // 6))
-        K.physical(x, v, a, m, xs, vs, vp, ap, th)
-        K.inertial_forces(x, v, a, model, vp, ap, th, stat, np.zeros((n, 1)), 0.0, 0.0, 0.0, False, False, 0.0, 1.0)
-        K.static_forces(0.0, x, v, model, xs, vs, vp, th, stat)
-        if isinstance(source, PrescribedSpeed):
-            stat[im] -= torque0
-        fprev[:] = -method.alpha * stat
+        torque_prev = np.array([torque0])   # fprev: the α-part of the initial forces, from start_state
     else:
         y = np.concatenate([x, v, [0.0, 0.0]])
         h = dt
