@@ -3,10 +3,12 @@
     .venv/bin/python benchmarks/bench_study.py [--points-dt 2.5e-5] [--repeat 5]
 
 Not a test: prints a table and asserts nothing. The study is 8 Jeffcott run-ups (4 stall torques
-x 2 unbalance scales, 5 s simulated, HHT); every run recomputes all points (force=True) in a
+x 2 unbalance scales, 15 s simulated, HHT); every run recomputes all points (force=True) in a
 temporary folder. Targets: 2 workers >= 1.8x the points per minute of 1 worker; the Dask route
 (submit -> worker -> produce_or_load -> result) < 5 % slower than the same task called directly.
-Saves the numbers to results/benchmarks/study.nc. Timings are noisy on a shared machine.
+Also the hardware ceiling: the same point in 1 and 2 concurrent plain processes (what any process
+pool could reach). Saves the numbers to results/benchmarks/study.nc. Timings are noisy on a shared
+machine.
 """
 
 from __future__ import annotations
@@ -26,12 +28,48 @@ from rotorlib import project
 from rotorlib import study as st
 
 
+T_END = 15.0   # s simulated per point: ~2 s of work, so the study's fixed costs (~0.5 s) weigh little
+
+_CEILING_SRC = """
+import statistics, sys, time, warnings
+warnings.simplefilter("ignore")
+from rotorlib import study as st
+point = {point!r}
+st.sommerfeld_point(**point)          # load the kernels
+times = []
+for _ in range({repeat}):
+    t = time.perf_counter()
+    st.sommerfeld_point(**point)
+    times.append(time.perf_counter() - t)
+print(statistics.median(times))
+"""
+
+
+def hardware_ceiling(point: dict, repeat: int = 3) -> dict:
+    """The same point in 1 and in 2 concurrent plain OS processes (no Dask, no storage): the speed-up
+    2 workers could reach at best on this machine, 2 t_alone / t_concurrent."""
+    import subprocess
+
+    src = _CEILING_SRC.format(point=point, repeat=repeat)
+    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
+
+    def run(k):
+        procs = [subprocess.Popen([sys.executable, "-c", src], stdout=subprocess.PIPE, text=True, env=env)
+                 for _ in range(k)]
+        return [float(p.communicate()[0].split()[-1]) for p in procs]
+
+    alone = run(1)[0]
+    together = run(2)
+    return {"alone_s": alone, "concurrent_s": statistics.mean(together),
+            "ceiling": 2.0 * alone / statistics.mean(together)}
+
+
 def bench_study(dt: float) -> st.Study:
     return st.study_from_dict({
         "name": "bench_study",
         "function": "rotorlib.study:sommerfeld_point",
         "fixed": {"rotor_file": "data/rotors/jeffcott.toml", "no_load_speed_rpm": 4000.0,
-                  "critical_speed_rpm": 3018.0, "t_end": 5.0, "save_dt": 1e-3, "method": "HHT",
+                  "critical_speed_rpm": 3018.0, "t_end": T_END, "save_dt": 1e-3, "method": "HHT",
                   "dt": dt},
         "grid": {"stall_torque": [8.0, 10.0, 12.0, 16.0], "unbalance_scale": [24.0, 32.0]},
         "collect": {"quantities": ["captured", "final_speed_rpm"]},
@@ -105,6 +143,7 @@ def main(argv=None) -> int:
             client.close()
             cluster.close()
 
+    ceiling = hardware_ceiling(study.points()[0])
     ratio = rows[2]["points_per_min"] / rows[1]["points_per_min"]
     dask_over = overhead["dask_s"] / overhead["direct_s"] - 1.0
     store_over = overhead["direct_s"] / overhead["function_s"] - 1.0
@@ -117,6 +156,9 @@ def main(argv=None) -> int:
               f"{r['cluster_start_s']:>17.1f}  {r['failed']:>6}")
     print(f"speed-up 2 vs 1 worker: {ratio:.2f}x (target >= 1.8x); a task cpu/wall well below 1 means "
           f"the cores were shared with other processes")
+    print(f"hardware ceiling: one point alone {ceiling['alone_s']:.3f} s, with a second plain process running "
+          f"the same {ceiling['concurrent_s']:.3f} s -> 2 processes can give at most {ceiling['ceiling']:.2f}x; "
+          f"Dask reaches {ratio / ceiling['ceiling']:.0%} of it")
     print()
     print(f"{'one point':<44}  {'median [s]':>10}")
     print(f"{'sommerfeld_point(**point) in this process':<44}  {overhead['function_s']:>10.3f}")
@@ -132,6 +174,8 @@ def main(argv=None) -> int:
          "sum_of_task_s": ("workers", [rows[w]["task_s"] for w in rows], {"units": "s"}),
          "sum_of_task_cpu_s": ("workers", [rows[w]["task_cpu_s"] for w in rows], {"units": "s"}),
          "speedup_2_vs_1": ((), ratio),
+         "ceiling_2_plain_processes": ((), ceiling["ceiling"],
+                                       {"description": "2 t_alone / t_concurrent of one point in plain processes"}),
          "function_s": ((), overhead["function_s"], {"units": "s"}),
          "direct_task_s": ((), overhead["direct_s"], {"units": "s"}),
          "dask_task_s": ((), overhead["dask_s"], {"units": "s"}),
