@@ -453,3 +453,21 @@ def test_solver_failures_name_time_and_reason(two_disk, method, reason):
     err = info.value
     assert isinstance(err.partial, xr.Dataset) and err.partial.sizes["time"] >= 1
     assert math.isfinite(err.time) and "t = " in str(err) and reason in err.reason
+
+
+def test_hht_and_rk45_agree_on_the_paper_run_up():
+    """The figure rotor (data/rotors/paper.toml, its motor) for 0.02 s from 19 500 rpm, just below the
+    2nd critical speed, where the whirl, the speed and the coupling twist all move: RK45 (tight) and
+    HHT (small fixed step) give the same speed, disk amplitude and corrected coupling twist. (The whole
+    run-up is compared at matched accuracy in benchmarks/bench_runup.py.)"""
+    rotor = rl.load_rotor(ROOT / "data" / "rotors" / "paper.toml")
+    kw = dict(save_dt=2.5e-4, initial_speed_rpm=19500.0, progress=False, checkpoint=None)
+    a = rl.run_up(rotor, 0.02, method=rl.RK45(rtol=1e-8, atol=1e-12), **kw)
+    b = rl.run_up(rotor, 0.02, method=rl.HHT(alpha=-0.05, dt=2.5e-6), **kw)
+    assert np.ptp(a.speed_rpm.values) > 10.0                           # the motor accelerates it
+    np.testing.assert_allclose(b.speed_rpm.values, a.speed_rpm.values, rtol=1e-6)
+    amp_a, amp_b = (rl.lateral_amplitude(ds, rotor.disks[0].node).values for ds in (a, b))
+    assert amp_a.max() > 1e-4
+    np.testing.assert_allclose(amp_b, amp_a, rtol=0, atol=1e-4 * amp_a.max())
+    tw_a, tw_b = (ds.torsion_corrected.sel(element=1).values for ds in (a, b))
+    np.testing.assert_allclose(tw_b, tw_a, rtol=0, atol=1e-4 * np.abs(tw_a).max())
