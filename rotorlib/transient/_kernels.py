@@ -341,34 +341,44 @@ def inertial_forces(xq, vq, aq, model, vp, ap, theta, out, jac, ca, cv, cx, want
         for i in range(M0.shape[0]):
             for r in range(2 * kl + 1):
                 jac[i, r] += wa * ca * M0[i, r]
-    bd = np.empty(4)
-    bv = np.empty(4)
-    btv = np.empty(4)
-    bta = np.empty(4)
+    work = np.empty((8, 4))
+    bd = work[0]     # (B δ)_r
+    bv = work[1]     # (B δ̇)_r
+    btv = work[2]    # (Bᵀ δ̇)_c
+    bta = work[3]    # (Bᵀ δ̈)_c
+    xc = work[4]     # the block's δ, δ̇ (cols) and δ̇, δ̈ (rows), gathered once
+    vc = work[5]
+    vr = work[6]
+    ar = work[7]
     for b in range(g_rows.shape[0]):
         tz = g_tz[b]
         wz = vp[tz]
         az = ap[tz]
         B = g_b[b]
+        for c in range(4):
+            xc[c] = xq[g_cols[b, c]]
+            vc[c] = vq[g_cols[b, c]]
+            vr[c] = vq[g_rows[b, c]]
+            ar[c] = aq[g_rows[b, c]]
         for r in range(4):
             s1 = 0.0
             s2 = 0.0
             s3 = 0.0
             s4 = 0.0
             for c in range(4):
-                s1 += B[r, c] * xq[g_cols[b, c]]
-                s2 += B[r, c] * vq[g_cols[b, c]]
-                s3 += B[c, r] * vq[g_rows[b, c]]
-                s4 += B[c, r] * aq[g_rows[b, c]]
-            bd[r] = s1    # (B δ)_r
-            bv[r] = s2    # (B δ̇)_r
-            btv[r] = s3   # (Bᵀ δ̇)_c
-            bta[r] = s4   # (Bᵀ δ̈)_c
+                s1 += B[r, c] * xc[c]
+                s2 += B[r, c] * vc[c]
+                s3 += B[c, r] * vr[c]
+                s4 += B[c, r] * ar[c]
+            bd[r] = s1
+            bv[r] = s2
+            btv[r] = s3
+            bta[r] = s4
         etz = 0.0
         for r in range(4):
             out[g_rows[b, r]] += wa * az * bd[r] + wv * wz * bv[r]
             out[g_cols[b, r]] -= wv * wz * btv[r]
-            etz += wa * aq[g_rows[b, r]] * bd[r] + wv * vq[g_rows[b, r]] * bv[r]
+            etz += wa * ar[r] * bd[r] + wv * vr[r] * bv[r]
         out[tz] += etz
         if want_jac:
             for r in range(4):
