@@ -54,7 +54,7 @@ def test_campbell_dataset(results):
     assert set(np.unique(camp.whirl.values)) <= {"forward", "backward", "none"}
     crit = _open(folder, "critical_speeds.nc")
     forward = crit.speed_rpm.values[(crit.whirl.values == "forward") & (crit.kind.values == "lateral")]
-    # the paper rotor's first forward critical speed (2 038 rpm published; 9 g unbalance: -0.5 %)
+    # the paper rotor's first forward critical speed (2 038 rpm published; 6 g unbalance: -0.3 %)
     assert np.min(np.abs(forward - 2038.0)) / 2038.0 < 0.01
     assert (folder / "figures" / "campbell.png").is_file()
 
