@@ -209,6 +209,32 @@ def test_real_and_complex_plane_and_sparse_solvers_agree():
                                    np.sort(ref.frequency_hz.values, axis=1), rtol=1e-8)
 
 
+def test_sparse_solver_keeps_converged_pairs_when_arpack_stops_at_its_limit(monkeypatch):
+    """ARPACK can end at its iteration limit with all Ritz pairs converged (640-element meshes, issue 8):
+    the sparse solver then uses the converged pairs; with too few it still raises."""
+    import scipy.sparse.linalg as spla
+
+    import rotorlib.modal._linear as linear
+
+    rotor = pinned_shaft(12)
+    speeds = np.array([0.0, 30000.0])
+    ref = _campbell(LinearModel(rotor, dense_max=10), speeds, 6)
+    real_eigs = spla.eigs
+
+    def stops_at_limit(keep):
+        def eigs(*args, **kwargs):
+            w, v = real_eigs(*args, **kwargs)
+            raise spla.ArpackNoConvergence("ARPACK error -1: No convergence", w[:keep], v[:, :keep])
+        return eigs
+
+    monkeypatch.setattr(linear.spla, "eigs", stops_at_limit(None))
+    got = _campbell(LinearModel(rotor, dense_max=10), speeds, 6)
+    np.testing.assert_allclose(got.frequency_hz.values, ref.frequency_hz.values, rtol=1e-8)   # ARPACK: random start
+    monkeypatch.setattr(linear.spla, "eigs", stops_at_limit(3))
+    with pytest.raises(spla.ArpackNoConvergence):
+        _campbell(LinearModel(rotor, dense_max=10), speeds, 6)
+
+
 def test_tracking_across_crossings_without_block_split():
     """Full (unsplit) problem: the backward tilt branch falls through the constant axial line and
     the forward one rises through the translation lines; MAC + frequency tracking keeps every

@@ -221,7 +221,14 @@ class _Block:
                                  dtype=dtype)
         # Real problems: conjugate pairs; complex plane problems: forward and backward separately.
         k = min(2 * n_want + 12, 2 * n - 2)
-        nu, V = spla.eigs(op, k=k, which="LM", tol=1e-12)
+        try:
+            nu, V = spla.eigs(op, k=k, which="LM", tol=1e-12)
+        except spla.ArpackNoConvergence as exc:
+            # ARPACK may stop at its iteration limit with all (or enough) Ritz pairs converged to the
+            # tolerance (seen on 3846 DOF: "48/48 eigenvectors converged"): keep the converged pairs
+            nu, V = exc.eigenvalues, exc.eigenvectors
+            if nu is None or len(nu) < min(k, 2 * n_want):
+                raise
         lam = SPARSE_SHIFT + 1.0 / nu
         return lam, V[:n]
 
