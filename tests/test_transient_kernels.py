@@ -398,3 +398,33 @@ def test_band_lu_reports_singular(band_case):
     a[:, 0] = 0.0
     lu = _to_kernel_band(a, kl, ab.shape)
     assert K.band_lu(lu, kl) == 0.0
+
+
+def test_csr_products_match_dense(rotor, case):
+    """The CSR pattern the kernels multiply with (model[15:18]) holds exactly M0, K, C."""
+    model, asm, n = case["model"], case["asm"], rotor.n_dof
+    ptr, idx, val = model[15:18]
+    x = np.random.default_rng(7).standard_normal(n)
+    y = np.random.default_rng(8).standard_normal(n)
+    for which, ref in enumerate((asm.M, asm.K, asm.C)):
+        dense = ref.toarray()
+        out = np.zeros(n)
+        K.csr_matvec(ptr, idx, val, which, x, out, 2.0)
+        np.testing.assert_allclose(out, 2.0 * dense @ x, rtol=1e-13, atol=1e-13 * np.abs(dense).max() * np.abs(x).sum())
+        assert K.csr_quadratic(ptr, idx, val, which, x, y) == pytest.approx(x @ dense @ y, rel=1e-12,
+                                                                             abs=1e-12 * np.abs(dense).max() * n)
+    assert idx.size < 0.5 * model[0].size       # only the non-zeros are stored
+
+
+def test_torsion_energy_matches_numpy(rotor, case):
+    """The corrected twist's strain energy and dissipation power beyond the linear K, C, against the
+    NumPy potential and Rayleigh function of this file (power = 2 R: R is quadratic in the rates)."""
+    n = rotor.n_dof
+    xs, vs, vp, ap = (np.empty(n) for _ in range(4))
+    theta = np.empty(rotor.n_nodes)
+    K.physical(case["xq"], case["vq"], case["aq"], rotor.motor_node, xs, vs, vp, ap, theta)
+    strain, power = K.torsion_energy(xs, vs, case["model"][14])
+    pot, ray = _torsion_terms(rotor, case["q"], case["qd"])
+    assert strain == pytest.approx(pot, rel=1e-10)
+    assert power == pytest.approx(2.0 * ray, rel=1e-10)
+    assert abs(strain) > 0 and abs(power) > 0
