@@ -192,6 +192,12 @@ def physical(xq, vq, aq, m, xs, vs, vp, ap, theta):
             ap[i] += phidd
 
 
+@nb.njit(cache=True)
+def coordinate_buffers(n):
+    """Work arrays for `physical`: xs, vs, vp, ap (n,) and theta (n // 6,)."""
+    return np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n // 6)
+
+
 # --------------------------------------------------------------------------------------------------
 # Cardan-consistent torsion of the shaft elements and couplings
 @nb.njit(cache=True)
@@ -463,11 +469,7 @@ def energies(xq, vq, model, out):
     M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors, sp_ptr, sp_idx, sp_val = model
     n = xq.shape[0]
     m = int(drive[1])
-    xs = np.empty(n)
-    vs = np.empty(n)
-    vp = np.empty(n)
-    ap = np.empty(n)
-    theta = np.empty(n // 6)
+    xs, vs, vp, ap, theta = coordinate_buffers(n)
     zero = np.zeros(n)
     physical(xq, vq, zero, m, xs, vs, vp, ap, theta)
     tmp = np.zeros(n)
@@ -542,11 +544,7 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
     prescribed = int(drive[0]) == 3
     beta = 0.25 * (1.0 - alpha) ** 2
     gamma = 0.5 - alpha
-    xs = np.empty(n)
-    vs = np.empty(n)
-    vp = np.empty(n)
-    ap = np.empty(n)
-    theta = np.empty(n // 6)
+    xs, vs, vp, ap, theta = coordinate_buffers(n)
     res = np.empty(n)
     jac = np.empty((n, 2 * kl + 1))
     # the constant part of the iteration matrix: M0 + (1 + α)(γh C + βh² K)
@@ -560,7 +558,6 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
     vn = np.empty(n)
     en = np.empty(5)
     stat = np.zeros(n)
-    tmp = np.zeros(n)
     anew = np.empty(n)
     xa = np.empty(n)
     va = np.empty(n)
@@ -706,11 +703,7 @@ def initial_acceleration(model, t, x, v, out_a):
     m = int(drive[1])
     im = 6 * m + 5
     prescribed = int(drive[0]) == 3
-    xs = np.empty(n)
-    vs = np.empty(n)
-    vp = np.empty(n)
-    ap = np.empty(n)
-    theta = np.empty(n // 6)
+    xs, vs, vp, ap, theta = coordinate_buffers(n)
     jac = np.zeros((n, 2 * kl + 1))
     res = np.zeros(n)
     a0 = np.zeros(n)
@@ -755,11 +748,7 @@ def start_state(model, x, v, alpha, out_a, out_energy, fprev):
     if status != OK:
         return status, 0.0
     energies(x, v, model, out_energy)
-    xs = np.empty(n)
-    vs = np.empty(n)
-    vp = np.empty(n)
-    ap = np.empty(n)
-    theta = np.empty(n // 6)
+    xs, vs, vp, ap, theta = coordinate_buffers(n)
     stat = np.zeros(n)
     physical(x, v, out_a, m, xs, vs, vp, ap, theta)
     inertial_forces(x, v, out_a, model, vp, ap, theta, stat, np.zeros((n, 1)), 0.0, 0.0, 0.0, False, False,
@@ -788,13 +777,8 @@ def rhs(model, t, y, dy, work):
     m = int(drive[1])
     im = 6 * m + 5
     ld = int(drive[4])
-    xs = np.empty(n)
-    vs = np.empty(n)
-    vp = np.empty(n)
-    ap = np.empty(n)
-    theta = np.empty(n // 6)
+    xs, vs, vp, ap, theta = coordinate_buffers(n)
     physical(x, v, a, m, xs, vs, vp, ap, theta)
-    tmp = np.zeros(n)
     for i in range(n):
         dy[i] = v[i]
         dy[n + i] = a[i]
