@@ -45,6 +45,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
+import hashlib
 import importlib
 import inspect
 import json
@@ -465,25 +466,20 @@ class _PointState:
 def input_files_sha256(params: Mapping[str, Any]) -> str:
     """SHA-256 of the files a point's parameters name (e.g. ``rotor_file``), "" when none: a stored
     point whose input files changed since is recomputed (its parameters alone are the same)."""
-    import hashlib
-
-    h = hashlib.sha256()
-    found = False
+    files = {}
     for key in sorted(params):
         value = params[key]
         if not isinstance(value, str) or not value or len(value) > 1000:
             continue
         try:
             path = Path(value) if Path(value).is_absolute() else project.projectdir(value)
-            if not path.is_file():
-                continue
-            data = path.read_bytes()
+            if path.is_file():
+                files[key] = [value, project.file_sha256(path)]
         except (OSError, ValueError):
             continue
-        found = True
-        h.update(f"{key}={value}\0".encode())
-        h.update(data)
-    return h.hexdigest() if found else ""
+    if not files:
+        return ""
+    return hashlib.sha256(project.canonical_json(files).encode()).hexdigest()
 
 
 def point_name(params: Mapping[str, Any]) -> str:
