@@ -21,7 +21,6 @@ import xarray as xr
 from ..checks import warn_aliasing
 from ..errors import SolverError
 from ..fem import assemble
-from ..fem.assembly import element_matrices
 from ..model import DOFS, RPM, Motor, Rotor
 from . import _kernels as K
 from .methods import HHT, RK4, RK45, FreeSpin, PrescribedSpeed
@@ -65,13 +64,16 @@ def gyroscopic_blocks(rotor: Rotor, asm):
             np.array(tz, dtype=np.int64).reshape(nb_), np.array(blocks, dtype=float).reshape(nb_, 4, 4))
 
 
-def torsion_springs(rotor: Rotor) -> np.ndarray:
+def torsion_springs(rotor: Rotor, stiffness_rows: np.ndarray, damping_rows: np.ndarray, kl: int) -> np.ndarray:
     """(ne, 4): left node, right node, torsional stiffness k_t [N·m/rad] and damping c_t [N·m·s/rad] of
-    every shaft element and coupling (their θz–θz entries), whose strain the kernels take as the
-    Cardan-consistent twist."""
+    every shaft element and coupling, whose strain the kernels take as the Cardan-consistent twist.
+
+    Read off the assembled row-band K and C: the θz_left–θz_right entry is −k_t (−c_t) of the element
+    alone (bearings, disks and the motor only fill their node's own block)."""
     rows = []
-    for e, em in zip(rotor.elements, element_matrices(rotor)):
-        rows.append([e.left, e.right, -em.stiffness[5, 11], -em.damping[5, 11]])
+    for e in rotor.elements:
+        i, j = 6 * e.left + 5, 6 * e.right + 5
+        rows.append([e.left, e.right, -stiffness_rows[i, kl + j - i], -damping_rows[i, kl + j - i]])
     return np.array(rows, dtype=float).reshape(len(rows), 4)
 
 
@@ -139,9 +141,10 @@ def build_model(rotor: Rotor, source):
     unb = unb.reshape(len(rotor.unbalances), 4)
     drive, tab, top = _drive(rotor, source)
     kl = int(asm.bandwidth)
-    model = (row_band(asm.mass_band, kl), row_band(asm.stiffness_band, kl), row_band(asm.damping_band, kl),
-             kl, g_rows, g_cols, g_tz, g_b,
-             np.ascontiguousarray(asm.gravity_force), unb, drive) + tab + (torsion_springs(rotor),)
+    mass, stiffness, damping = (row_band(ab, kl) for ab in (asm.mass_band, asm.stiffness_band, asm.damping_band))
+    model = (mass, stiffness, damping, kl, g_rows, g_cols, g_tz, g_b,
+             np.ascontiguousarray(asm.gravity_force), unb, drive) + tab \
+        + (torsion_springs(rotor, stiffness, damping, kl),)
     model += csr_pattern(model[:3])
     return model, asm, top
 
