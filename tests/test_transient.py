@@ -471,3 +471,27 @@ def test_hht_and_rk45_agree_on_the_paper_run_up():
     np.testing.assert_allclose(amp_b, amp_a, rtol=0, atol=1e-4 * amp_a.max())
     tw_a, tw_b = (ds.torsion_corrected.sel(element=1).values for ds in (a, b))
     np.testing.assert_allclose(tw_b, tw_a, rtol=0, atol=1e-4 * np.abs(tw_a).max())
+
+
+def test_hht_first_correction_acceptance_changes_nothing_but_the_iterations():
+    """A step may stop after its first Newton correction on a contraction rate measured at an earlier
+    step (rate_safety): on a near-linear constant-speed run (ROSS's rotor_example) it saves most second
+    iterations once the start transient has settled, and the trajectory is that of iterating until the
+    correction itself is below the tolerance (rate_safety = inf: nearly always twice): the bending to
+    1e-9 of its amplitude, the twists (~4e-10 rad here, in an undamped torsion) to the absolute Newton
+    tolerance, 1e-13 rad per step, which is what a first correction may leave."""
+    rotor = rl.load_rotor(ROOT / "benchmarks" / "ross_rotors" / "ross_rotor_example.toml")
+    kw = dict(source=rl.PrescribedSpeed.constant(4774.6), save_dt=1e-3, progress=False, checkpoint=None)
+    fast = rl.run_up(rotor, 1.0, method=rl.HHT(dt=1e-4), **kw)
+    full = rl.run_up(rotor, 1.0, method=rl.HHT(dt=1e-4, rate_safety=math.inf), **kw)
+    it_fast = fast.attrs["newton_iterations"] / fast.attrs["steps"]
+    it_full = full.attrs["newton_iterations"] / full.attrs["steps"]
+    assert it_full > 1.9 and it_fast < 1.6, (it_fast, it_full)
+    d_fast, d_full = fast.displacement.values, full.displacement.values
+    bending = [rl.DOFS.index(name) for name in ("u", "v", "theta_x", "theta_y")]
+    lateral = np.max(np.abs(d_full[..., bending]))
+    assert np.max(np.abs(d_fast[..., bending] - d_full[..., bending])) <= 1e-9 * lateral
+    twist = fast.torsion.values - full.torsion.values
+    assert np.max(np.abs(twist)) <= 1e-11 and np.max(np.abs(full.torsion.values)) > 1e-10
+    with pytest.raises(ValueError, match="rate_safety"):
+        rl.HHT(rate_safety=0.5)

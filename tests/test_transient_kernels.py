@@ -428,3 +428,67 @@ def test_torsion_energy_matches_numpy(rotor, case):
     assert strain == pytest.approx(pot, rel=1e-10)
     assert power == pytest.approx(2.0 * ray, rel=1e-10)
     assert abs(strain) > 0 and abs(power) > 0
+
+
+# ------------------------------------------------------------------------------------------------
+# the HHT stepper's one-pass residual pieces
+def test_hht_pieces_match_lagrange(rotor, case):
+    """hht_inertia at q_α = q (α = 0) plus hht_forces is the residual of Lagrange's equations."""
+    model, n = case["model"], rotor.n_dof
+    out = np.zeros(n)
+    xs, vs, ap = np.empty(n), np.empty(n), np.empty(n)
+    K.hht_inertia(case["xq"], case["xq"], 0.0, case["aq"], model, ap, out)
+    K.hht_forces(0.0, case["xq"], case["vq"], model, xs, vs, 1.0, out)
+    _by_dof_close(out, case["ref"], 1e-9)
+
+
+@pytest.mark.parametrize("alpha", [-0.05, -0.3])
+def test_hht_pieces_match_general_kernels(rotor, case, alpha):
+    """hht_inertia(α) = inertial_forces' acceleration terms at q_α = (1 + α) q − α q_old; hht_forces(w) =
+    w × (inertial_forces' velocity terms + static_forces) at q; its power = dissipation_power."""
+    model, n, m = case["model"], rotor.n_dof, rotor.motor_node
+    xq, vq, aq = case["xq"], case["vq"], case["aq"]
+    x_old = xq + 1e-3 * np.random.default_rng(4).standard_normal(n) * np.abs(xq)
+    xa = (1.0 + alpha) * xq - alpha * x_old
+    xs, vs, vp, ap = (np.empty(n) for _ in range(4))
+    theta = np.empty(rotor.n_nodes)
+    jac = np.zeros_like(model[0])
+    ref = np.zeros(n)
+    K.physical(xa, vq, aq, m, xs, vs, vp, ap, theta)
+    K.inertial_forces(xa, vq, aq, model, vp, ap, theta, ref, jac, 0.0, 0.0, 0.0, False, True, 1.0, 0.0)
+    out = np.zeros(n)
+    K.hht_inertia(xq, x_old, alpha, aq, model, np.empty(n), out)
+    _by_dof_close(out, ref, 1e-12)
+    ref = np.zeros(n)
+    K.physical(xq, vq, aq, m, xs, vs, vp, ap, theta)
+    K.inertial_forces(xq, vq, aq, model, vp, ap, theta, ref, jac, 0.0, 0.0, 0.0, False, True, 0.0, 1.0)
+    torque_ref = K.static_forces(0.3, xq, vq, model, xs, vs, vp, theta, ref)
+    power_ref = K.dissipation_power(xs, vs, model)
+    out = np.zeros(n)
+    torque, power = K.hht_forces(0.3, xq, vq, model, np.empty(n), np.empty(n), 1.0 + alpha, out)
+    _by_dof_close(out, (1.0 + alpha) * ref, 1e-12)
+    assert torque == pytest.approx(torque_ref, rel=1e-14) and torque != 0.0
+    assert power == pytest.approx(power_ref, rel=1e-12) and power > 0.0
+
+
+def test_factor_solve_matches_band_solve(rotor, case, band_case):
+    """The sparse pattern of a band_lu factor solves as band_solve does, on a random band matrix and on
+    an iteration matrix of the model (whose factor keeps only a fraction of the band)."""
+    model, kl_m = case["model"], case["model"][3]
+    a, kl, ab = band_case
+    it_matrix = model[0] + 0.3e-4 * model[2] + 1e-9 * model[1]
+    for lu, k in ((ab.copy(), kl), (it_matrix.copy(), kl_m)):
+        n = lu.shape[0]
+        assert K.band_lu(lu, k) > 0.0
+        ptr = np.empty(2 * n + 1, dtype=np.uint64)
+        idx = np.empty(2 * k * n + 1, dtype=np.uint64)
+        val = np.empty(2 * k * n + 1)
+        dinv = np.empty(n)
+        K.factor_pattern(lu, k, ptr, idx, val, dinv)
+        b = np.random.default_rng(9).standard_normal(n)
+        x1, x2 = b.copy(), b.copy()
+        K.band_solve(lu, k, x1)
+        K.factor_solve(ptr, idx, val, dinv, x2)
+        np.testing.assert_allclose(x2, x1, rtol=1e-13, atol=1e-15 * np.abs(x1).max())
+        assert ptr[-1] == np.count_nonzero(lu) - n
+    assert ptr[-1] < 0.5 * 2 * kl_m * it_matrix.shape[0]     # the model's factor: mostly zeros

@@ -31,6 +31,12 @@ OK, NEWTON_FAILED, NOT_FINITE, SINGULAR, STEP_TOO_SMALL = 0, 1, 2, 3, 4
 
 # --------------------------------------------------------------------------------------------------
 # band algebra
+@nb.njit(cache=True, inline="always")
+def _u(i):
+    """An index as unsigned: numba indexes with it without the negative-index fix-up."""
+    return np.uint64(i)
+
+
 @nb.njit(cache=True)
 def band_matvec(ab, kl, x, out):
     """out += A x for A in row band storage ab[i, kl + j − i] = A[i, j]."""
@@ -87,13 +93,15 @@ def band_lu(ab, kl):
             return 0.0
         hi = min(n - 1, k + kl)
         for i in range(k + 1, hi + 1):
-            lik = ab[i, kl + k - i] / piv
-            ab[i, kl + k - i] = lik
+            lik = ab[i, _u(kl + k - i)] / piv
+            ab[i, _u(kl + k - i)] = lik
             if lik != 0.0:
                 off_i = kl - i
                 off_k = kl - k
                 for j in range(k + 1, hi + 1):
-                    ab[i, off_i + j] -= lik * ab[k, off_k + j]
+                    ukj = ab[k, _u(off_k + j)]
+                    if ukj != 0.0:
+                        ab[i, _u(off_i + j)] -= lik * ukj
     return pmin / dmax
 
 
@@ -114,8 +122,48 @@ def band_solve(lu, kl, b):
 
 
 @nb.njit(cache=True)
+def factor_pattern(lu, kl, ptr, idx, val, dinv):
+    """The non-zeros of a band_lu factor as CSR rows, L's (strictly lower) then U's (strictly upper)
+    per row, into ptr (2n + 1,), idx, val (n (2kl),) [unsigned indices], and 1 / diag U into dinv.
+
+    Only a fifth of a 6-DOF band is non-zero even after the fill of the LU (lateral, axial and
+    torsional DOFs couple sparsely), so `factor_solve` on this pattern does a fifth of the work."""
+    n = lu.shape[0]
+    nz = 0
+    ptr[0] = 0
+    for i in range(n):
+        # two passes over row i: L (j < i), then U (j > i)
+        for part in range(2):
+            lo, hi = (max(0, i - kl), i) if part == 0 else (i + 1, min(n - 1, i + kl) + 1)
+            for j in range(lo, hi):
+                v = lu[i, _u(kl + j - i)]
+                if v != 0.0:
+                    idx[nz] = j
+                    val[nz] = v
+                    nz += 1
+            ptr[2 * i + 1 + part] = nz
+        dinv[i] = 1.0 / lu[i, kl]
+
+
+@nb.njit(cache=True)
+def factor_solve(ptr, idx, val, dinv, b):
+    """Solve (LU) x = b in place on the pattern of factor_pattern."""
+    n = b.shape[0]
+    for i in range(n):
+        s = b[i]
+        for k in range(ptr[2 * i], ptr[2 * i + 1]):
+            s -= val[k] * b[idx[k]]
+        b[i] = s
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for k in range(ptr[2 * i + 1], ptr[2 * i + 2]):
+            s -= val[k] * b[idx[k]]
+        b[i] = s * dinv[i]
+
+
+@nb.njit(cache=True)
 def _jadd(jac, kl, i, j, v):
-    jac[i, kl + j - i] += v
+    jac[_u(i), _u(kl + j - i)] += v
 
 
 # --------------------------------------------------------------------------------------------------
@@ -234,18 +282,24 @@ def _spring_torque(xs, vs, tors, e):
 
 
 @nb.njit(cache=True)
-def torsion_forces(xs, vs, tors, out):
-    """out += the torsional spring and dashpot forces of the corrected twist minus their linear part
-    (k_t Δ, c_t Δ̇, already in K x and C v): U = ½ k_t Δc², R = ½ c_t Δ̇c², force (k_t Δc + c_t Δ̇c) ∇Δc."""
+def torsion_forces(xs, vs, tors, out, weight=1.0):
+    """out += weight × the torsional spring and dashpot forces of the corrected twist minus their
+    linear part (k_t Δ, c_t Δ̇, already in K x and C v): U = ½ k_t Δc², R = ½ c_t Δ̇c², force
+    (k_t Δc + c_t Δ̇c) ∇Δc. Returns the dissipation power minus its linear part [W]."""
+    power = 0.0
     for e in range(tors.shape[0]):
         ia, ib, k, c, torque, corr, corr_rate, dx, sy, dvx, svy = _spring_torque(xs, vs, tors, e)
-        extra = k * corr + c * corr_rate
+        plain_rate = vs[ib + 5] - vs[ia + 5]
+        power += c * (2.0 * plain_rate * corr_rate + corr_rate * corr_rate)
+        extra = weight * (k * corr + c * corr_rate)
+        wt = 0.5 * weight * torque
         out[ib + 5] += extra
         out[ia + 5] -= extra
-        out[ib + 3] += 0.5 * torque * sy
-        out[ia + 3] -= 0.5 * torque * sy
-        out[ia + 4] += 0.5 * torque * dx
-        out[ib + 4] += 0.5 * torque * dx
+        out[ib + 3] += wt * sy
+        out[ia + 3] -= wt * sy
+        out[ia + 4] += wt * dx
+        out[ib + 4] += wt * dx
+    return power
 
 
 @nb.njit(cache=True)
@@ -518,21 +572,166 @@ def dissipation_power(xs, vs, model):
 
 
 # --------------------------------------------------------------------------------------------------
+# HHT-α residual in one pass per term (the Newton loop's hot path; the Jacobian keeps the
+# general inertial_forces / static_jacobian above)
+@nb.njit(cache=True)
+def hht_forces(t, xq, vq, model, xs, vs, weight, out):
+    """out += weight (h(q, v) + f(t, q, v)): the velocity terms of the inertia (gyroscopic,
+    centrifugal) and every static force of `static_forces`, in one pass, at state coordinates.
+
+    The same forces as `inertial_forces(wa=0, wv=1)` plus `static_forces`, without the physical
+    work arrays. Fills xs, vs with the twist coordinates. Returns (source torque [N·m],
+    dissipation power vsᵀ C vs plus the corrected twists' part [W])."""
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors, sp_ptr, sp_idx, sp_val = model
+    n = xq.shape[0]
+    m = int(drive[1])
+    im = 6 * m + 5
+    phi = xq[im]
+    phid = vq[im]
+    for i in range(n):
+        xs[i] = xq[i]
+        vs[i] = vq[i]
+    xs[im] = 0.0
+    vs[im] = 0.0
+    # C vs + K xs − weight, and vsᵀ C vs on the way
+    power = 0.0
+    for i in range(n):
+        sc = 0.0
+        sk = 0.0
+        for k in range(sp_ptr[i], sp_ptr[i + 1]):
+            j = sp_idx[k]
+            sc += sp_val[2, k] * vs[j]
+            sk += sp_val[1, k] * xs[j]
+        power += vs[i] * sc
+        out[i] += weight * (sc + sk - f_grav[i])
+    power += torsion_forces(xs, vs, tors, out, weight)
+    # gyroscopic velocity terms: Ω (B δ̇)_rows, −Ω (Bᵀ δ̇_rows)_cols, δ̇_rowsᵀ B δ̇_cols on θz
+    for b in range(g_rows.shape[0]):
+        tz = _u(g_tz[b])
+        wz = vq[tz] + (phid if tz != im else 0.0)
+        r0, r1, r2, r3 = _u(g_rows[b, 0]), _u(g_rows[b, 1]), _u(g_rows[b, 2]), _u(g_rows[b, 3])
+        c0, c1, c2, c3 = _u(g_cols[b, 0]), _u(g_cols[b, 1]), _u(g_cols[b, 2]), _u(g_cols[b, 3])
+        vc0, vc1, vc2, vc3 = vq[c0], vq[c1], vq[c2], vq[c3]
+        vr0, vr1, vr2, vr3 = vq[r0], vq[r1], vq[r2], vq[r3]
+        bv0 = g_b[b, 0, 0] * vc0 + g_b[b, 0, 1] * vc1 + g_b[b, 0, 2] * vc2 + g_b[b, 0, 3] * vc3
+        bv1 = g_b[b, 1, 0] * vc0 + g_b[b, 1, 1] * vc1 + g_b[b, 1, 2] * vc2 + g_b[b, 1, 3] * vc3
+        bv2 = g_b[b, 2, 0] * vc0 + g_b[b, 2, 1] * vc1 + g_b[b, 2, 2] * vc2 + g_b[b, 2, 3] * vc3
+        bv3 = g_b[b, 3, 0] * vc0 + g_b[b, 3, 1] * vc1 + g_b[b, 3, 2] * vc2 + g_b[b, 3, 3] * vc3
+        bt0 = g_b[b, 0, 0] * vr0 + g_b[b, 1, 0] * vr1 + g_b[b, 2, 0] * vr2 + g_b[b, 3, 0] * vr3
+        bt1 = g_b[b, 0, 1] * vr0 + g_b[b, 1, 1] * vr1 + g_b[b, 2, 1] * vr2 + g_b[b, 3, 1] * vr3
+        bt2 = g_b[b, 0, 2] * vr0 + g_b[b, 1, 2] * vr1 + g_b[b, 2, 2] * vr2 + g_b[b, 3, 2] * vr3
+        bt3 = g_b[b, 0, 3] * vr0 + g_b[b, 1, 3] * vr1 + g_b[b, 2, 3] * vr2 + g_b[b, 3, 3] * vr3
+        ww = weight * wz
+        out[r0] += ww * bv0
+        out[r1] += ww * bv1
+        out[r2] += ww * bv2
+        out[r3] += ww * bv3
+        out[c0] -= ww * bt0
+        out[c1] -= ww * bt1
+        out[c2] -= ww * bt2
+        out[c3] -= ww * bt3
+        out[tz] += weight * (vr0 * bv0 + vr1 * bv1 + vr2 * bv2 + vr3 * bv3)
+    # unbalance: centrifugal force and the torque of its weight
+    g = drive[7]
+    for k in range(unb.shape[0]):
+        node = int(unb[k, 0])
+        mu, e, ph = unb[k, 1], unb[k, 2], unb[k, 3]
+        iu, iv, it = 6 * node, 6 * node + 1, 6 * node + 5
+        th = phi + ph + (xq[it] if it != im else 0.0)
+        s = np.sin(th)
+        c = np.cos(th)
+        w = vq[it] + (phid if it != im else 0.0)
+        me = mu * e
+        out[iu] -= weight * me * w * w * c
+        out[iv] -= weight * me * w * w * s
+        out[it] += weight * mu * g * e * c
+    torque, _ = source_torque(t, phid, drive, tab_x, tab_y)
+    out[im] -= weight * torque
+    ld = int(drive[4])
+    il = 6 * ld + 5
+    tl, _ = load_torque(vq[il] + (phid if il != im else 0.0), drive)
+    out[il] += weight * tl
+    return torque, power
+
+
+@nb.njit(cache=True)
+def hht_inertia(xq, x_old, alpha, aq, model, ap, out):
+    """out += M(q_α) a: the acceleration terms of the inertia (M0 a, the gyroscopic and unbalance
+    mass terms) at the configuration q_α = (1 + α) q − α q_old, for state accelerations aq.
+
+    The same forces as `inertial_forces(wa=1, wv=0)` at q_α, in one pass; fills ap with the
+    physical accelerations."""
+    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors, sp_ptr, sp_idx, sp_val = model
+    n = xq.shape[0]
+    m = int(drive[1])
+    im = 6 * m + 5
+    phidd = aq[im]
+    opa = 1.0 + alpha
+    # M0 ap, ap the physical accelerations (φ̈ added to every θz but the motor node's)
+    for i in range(n):
+        ap[i] = aq[i]
+    for i in range(5, n, 6):
+        if i != im:
+            ap[i] += phidd
+    for i in range(n):
+        s = 0.0
+        for k in range(sp_ptr[i], sp_ptr[i + 1]):
+            s += sp_val[0, k] * ap[sp_idx[k]]
+        out[i] += s
+    for b in range(g_rows.shape[0]):
+        tz = _u(g_tz[b])
+        az = aq[tz] + (phidd if tz != im else 0.0)
+        r0, r1, r2, r3 = _u(g_rows[b, 0]), _u(g_rows[b, 1]), _u(g_rows[b, 2]), _u(g_rows[b, 3])
+        c0, c1, c2, c3 = _u(g_cols[b, 0]), _u(g_cols[b, 1]), _u(g_cols[b, 2]), _u(g_cols[b, 3])
+        # the columns are lateral DOFs: state and physical coordinates agree
+        xc0 = opa * xq[c0] - alpha * x_old[c0]
+        xc1 = opa * xq[c1] - alpha * x_old[c1]
+        xc2 = opa * xq[c2] - alpha * x_old[c2]
+        xc3 = opa * xq[c3] - alpha * x_old[c3]
+        bd0 = g_b[b, 0, 0] * xc0 + g_b[b, 0, 1] * xc1 + g_b[b, 0, 2] * xc2 + g_b[b, 0, 3] * xc3
+        bd1 = g_b[b, 1, 0] * xc0 + g_b[b, 1, 1] * xc1 + g_b[b, 1, 2] * xc2 + g_b[b, 1, 3] * xc3
+        bd2 = g_b[b, 2, 0] * xc0 + g_b[b, 2, 1] * xc1 + g_b[b, 2, 2] * xc2 + g_b[b, 2, 3] * xc3
+        bd3 = g_b[b, 3, 0] * xc0 + g_b[b, 3, 1] * xc1 + g_b[b, 3, 2] * xc2 + g_b[b, 3, 3] * xc3
+        out[r0] += az * bd0
+        out[r1] += az * bd1
+        out[r2] += az * bd2
+        out[r3] += az * bd3
+        out[tz] += aq[r0] * bd0 + aq[r1] * bd1 + aq[r2] * bd2 + aq[r3] * bd3
+    phi_a = opa * xq[im] - alpha * x_old[im]
+    for k in range(unb.shape[0]):
+        node = int(unb[k, 0])
+        mu, e, ph = unb[k, 1], unb[k, 2], unb[k, 3]
+        iu, iv, it = 6 * node, 6 * node + 1, 6 * node + 5
+        th = phi_a + ph + ((opa * xq[it] - alpha * x_old[it]) if it != im else 0.0)
+        s = np.sin(th)
+        c = np.cos(th)
+        a = aq[it] + (phidd if it != im else 0.0)
+        me = mu * e
+        out[iu] -= me * a * s
+        out[iv] += me * a * c
+        out[it] -= me * (aq[iu] * s - aq[iv] * c)
+
+
+# --------------------------------------------------------------------------------------------------
 # HHT-α
 @nb.njit(cache=True)
 def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_iter, jac_every_iter,
             refactor_every, save_every, step_count, save_index, out_x, out_v, out_torque, out_energy, out_time,
-            acc_work, fprev, torque_prev):
+            acc_work, fprev, torque_prev, rate_age_max=8, rate_safety=1e3):
     """Integrate from t to t_stop with fixed steps dt (HHT-α, Newton on the full residual).
 
     The iteration matrix is factored at the first step of the call, every `refactor_every` steps and
     whenever the previous step needed more than 3 iterations (a modified Newton: the converged
     solution is that of the full residual; only the rate depends on the matrix's age).
-    Convergence: err = max_i |Δx_i| / (newton_tol + newton_rtol |x_i|) of the last correction; the
-    step is accepted when err ≤ 1 or, from the second iteration on, when the contraction rate
-    θ = err_k / err_(k−1) says the remaining error θ/(1 − θ) err is ≤ 1 (Hairer & Wanner, Radau5).
-    (Accepting a first correction on a rate measured at earlier steps was tried: it biased the speed
-    of the paper run-up by 1e-5, the rate of one step being a poor guide to the next.)
+    Convergence, per DOF, on the position and the velocity the correction δa moves:
+    err = max_i βh²|δa_i| / (newton_tol + newton_rtol min(|x_i|, βh/γ |v_i|)) — the velocity part
+    keeps the motor's speed, a free integral of its angle, converging relatively, not only its
+    ~1e4 rad angle. The step is accepted when the remaining error is ≤ 1: err ≤ 1, or the
+    contraction rate θ times the last correction, θ/(1 − θ) err ≤ 1 (Hairer & Wanner, Radau5), with
+    θ measured at this step's second iteration, or, on the first, measured at an earlier step with the
+    same factored matrix, at most `rate_age_max` steps ago, grown in proportion to the matrix's age and by
+    a safety factor `rate_safety` (the rate grows as the matrix ages; a step whose estimate does not
+    allow it simply iterates again, and measures).
     Saves every `save_every` steps (counted by step_count) into the out_* arrays at save_index.
     Returns (status, t, step_count, save_index, iterations); acc_work = [input work, dissipated],
     fprev = α-part of the previous step's forces, torque_prev = [source torque of the last step]."""
@@ -541,17 +740,23 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
     m = int(drive[1])
     im = 6 * m + 5
     ld = int(drive[4])
+    il = 6 * ld + 5
     prescribed = int(drive[0]) == 3
     beta = 0.25 * (1.0 - alpha) ** 2
     gamma = 0.5 - alpha
+    opa = 1.0 + alpha
     xs, vs, vp, ap, theta = coordinate_buffers(n)
     res = np.empty(n)
     jac = np.empty((n, 2 * kl + 1))
+    f_ptr = np.empty(2 * n + 1, dtype=np.uint64)
+    f_idx = np.empty(2 * kl * n + 1, dtype=np.uint64)
+    f_val = np.empty(2 * kl * n + 1)
+    f_dinv = np.empty(n)
     # the constant part of the iteration matrix: M0 + (1 + α)(γh C + βh² K)
     jac0 = np.empty((n, 2 * kl + 1))
     for i in range(n):
         for r in range(2 * kl + 1):
-            jac0[i, r] = M0[i, r] + (1.0 + alpha) * (gamma * dt * C[i, r] + beta * dt * dt * K[i, r])
+            jac0[i, r] = M0[i, r] + opa * (gamma * dt * C[i, r] + beta * dt * dt * K[i, r])
     xt = np.empty(n)
     vt = np.empty(n)
     xn = np.empty(n)
@@ -561,76 +766,96 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
     anew = np.empty(n)
     xa = np.empty(n)
     va = np.empty(n)
+    a_prev = np.zeros(n)
+    a_prev2 = np.zeros(n)
+    a_prev3 = np.zeros(n)
+    nhist = 0           # accelerations of earlier steps of this call held in a_prev...
     total_iter = 0
     nsave = out_time.shape[0]
     factored = False
     last_iters = 0
-    a_prev = np.zeros(n)
-    have_prev = False
+    age = 0              # steps since the matrix was factored
+    rate_known = False   # a contraction rate measured with the current factor
+    rate_meas = 0.0
+    rate_age = 1
+    rate_err = 1.0
+    bh2 = beta * dt * dt
+    vx = beta * dt / gamma
     # powers at the start of the step, for the trapezoidal work and dissipation integrals
-    physical(x, v, a, m, xs, vs, vp, ap, theta)
-    p_diss0 = dissipation_power(xs, vs, model)
-    p_in0 = torque_prev[0] * vp[im] - load_torque(vp[6 * ld + 5], drive)[0] * vp[6 * ld + 5]
+    for i in range(n):
+        stat[i] = 0.0
+    _, p_diss0 = hht_forces(t, x, v, model, xs, vs, 0.0, stat)
+    wl0 = v[il] + (v[im] if il != im else 0.0)
+    p_in0 = torque_prev[0] * v[im] - load_torque(wl0, drive)[0] * wl0
     while t < t_stop - 1e-12 * dt:
         h = dt
         t1 = t + h
-        # predictor: the acceleration extrapolated linearly from the last two steps (constant on the
-        # first step of a call), which makes the first Newton correction O(h²) smaller
+        # predictor: the acceleration extrapolated from the last four steps (cubic; fewer at the start
+        # of a call), which makes the first Newton correction O(h⁴) smaller
         for i in range(n):
             xt[i] = x[i] + h * v[i] + h * h * (0.5 - beta) * a[i]
             vt[i] = v[i] + h * (1.0 - gamma) * a[i]
-            anew[i] = 2.0 * a[i] - a_prev[i] if have_prev else a[i]
-            xn[i] = xt[i] + beta * h * h * anew[i]
+            if nhist >= 3:
+                anew[i] = 4.0 * a[i] - 6.0 * a_prev[i] + 4.0 * a_prev2[i] - a_prev3[i]
+            elif nhist == 2:
+                anew[i] = 3.0 * a[i] - 3.0 * a_prev[i] + a_prev2[i]
+            elif nhist == 1:
+                anew[i] = 2.0 * a[i] - a_prev[i]
+            else:
+                anew[i] = a[i]
+            xn[i] = xt[i] + bh2 * anew[i]
             vn[i] = vt[i] + gamma * h * anew[i]
         if prescribed:
             pa, pv, pacc = prescribed_motion(t1, tab_x, tab_y, tab_z)
             xn[im] = pa
             vn[im] = pv
             anew[im] = pacc
+        refactor = not factored or last_iters > 3 or age >= refactor_every
+        if refactor:
+            age = 0
+            rate_known = False
         converged = False
         torque = 0.0
         err_prev = 0.0
         for it in range(max_iter):
             total_iter += 1
-            want = jac_every_iter or (it == 0 and (not factored or last_iters > 3
-                                                   or step_count % refactor_every == 0))
-            if want:
-                jac[:, :] = jac0
+            want = jac_every_iter or (it == 0 and refactor)
+            # the residual: a_{n+1} stands for the acceleration at t_{n+1+α}: the configuration-
+            # dependent mass terms at q_{n+1+α} = (1 + α) q_{n+1} − α q_n; every other force, the
+            # velocity-dependent gyroscopic and centrifugal ones included, weighted (1 + α) at t_{n+1}
+            # and −α at t_n (with both, HHT keeps its second order on the non-linear model)
             for i in range(n):
                 res[i] = fprev[i]
-            # a_{n+1} stands for the acceleration at t_{n+1+α}: the configuration-dependent mass terms
-            # are evaluated at q_{n+1+α} = (1 + α) q_{n+1} − α q_n; every other force, the velocity-
-            # dependent gyroscopic and centrifugal ones included, weighted (1 + α) at t_{n+1} and −α at
-            # t_n (with both, HHT keeps its second order on the non-linear model).
-            for i in range(n):
-                xa[i] = (1.0 + alpha) * xn[i] - alpha * x[i]
-                va[i] = (1.0 + alpha) * vn[i] - alpha * v[i]
-            physical(xa, va, anew, m, xs, vs, vp, ap, theta)
-            inertial_forces(xa, va, anew, model, vp, ap, theta, res, jac, 1.0, 0.0,
-                            (1.0 + alpha) * beta * h * h, want, False, 1.0, 0.0)
-            physical(xn, vn, anew, m, xs, vs, vp, ap, theta)
-            stat[:] = 0.0
-            inertial_forces(xn, vn, anew, model, vp, ap, theta, stat, jac, 0.0, gamma * h * (1.0 + alpha),
-                            beta * h * h * (1.0 + alpha), want, False, 0.0, 1.0)
-            torque = static_forces(t1, xn, vn, model, xs, vs, vp, theta, stat)
-            for i in range(n):
-                res[i] += (1.0 + alpha) * stat[i]
+            hht_inertia(xn, x, alpha, anew, model, ap, res)
+            torque, _ = hht_forces(t1, xn, vn, model, xs, vs, opa, res)
             if prescribed:
                 # the torque the ideal source must supply: the residual of its own equation
-                torque = res[im] / (1.0 + alpha)
+                torque = res[im] / opa
                 res[im] = 0.0
             if want:
-                static_jacobian(t1, xs, vs, vp, theta, model, jac, gamma * h, beta * h * h, 1.0 + alpha, False)
+                # the iteration matrix, from the general kernels (their forces go to a scratch array)
+                jac[:, :] = jac0
+                for i in range(n):
+                    xa[i] = opa * xn[i] - alpha * x[i]
+                    va[i] = opa * vn[i] - alpha * v[i]
+                physical(xa, va, anew, m, xs, vs, vp, ap, theta)
+                inertial_forces(xa, va, anew, model, vp, ap, theta, stat, jac, 1.0, 0.0, opa * bh2, True,
+                                False, 1.0, 0.0)
+                physical(xn, vn, anew, m, xs, vs, vp, ap, theta)
+                inertial_forces(xn, vn, anew, model, vp, ap, theta, stat, jac, 0.0, gamma * h * opa,
+                                bh2 * opa, True, False, 0.0, 1.0)
+                static_jacobian(t1, xs, vs, vp, theta, model, jac, gamma * h, bh2, opa, False)
                 if prescribed:
                     for j in range(max(0, im - kl), min(n - 1, im + kl) + 1):
                         jac[im, kl + j - im] = 0.0
                     jac[im, kl] = 1.0
                 if band_lu(jac, kl) < 1e-14:
                     return SINGULAR, t, step_count, save_index, total_iter
+                factor_pattern(jac, kl, f_ptr, f_idx, f_val, f_dinv)
                 factored = True
             for i in range(n):
                 res[i] = -res[i]
-            band_solve(jac, kl, res)
+            factor_solve(f_ptr, f_idx, f_val, f_dinv, res)
             to_state_increment(res, m)
             err = 0.0
             for i in range(n):
@@ -638,14 +863,26 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
                 if not np.isfinite(da):
                     return NOT_FINITE, t, step_count, save_index, total_iter
                 anew[i] += da
-                xn[i] += beta * h * h * da
+                xn[i] += bh2 * da
                 vn[i] += gamma * h * da
-                err = max(err, abs(beta * h * h * da) / (newton_tol + newton_rtol * abs(xn[i])))
+                err = max(err, abs(bh2 * da) / (newton_tol + newton_rtol * min(abs(xn[i]), vx * abs(vn[i]))))
             done = err <= 1.0
             if it > 0:
                 rate = err / err_prev if err_prev > 0.0 else 0.0
+                if it == 1 and age > 0 and not jac_every_iter:
+                    # the rate of a matrix one step old or more: its age, not Newton's quadratic
+                    # term of a fresh matrix, sets the rate of the steps that follow
+                    rate_meas = rate
+                    rate_age = age
+                    rate_err = err_prev
+                    rate_known = True
                 if rate < 1.0:
                     done = done or rate / (1.0 - rate) * err <= 1.0
+            elif rate_known and age - rate_age <= rate_age_max:
+                # the staleness grows with the matrix's age, Newton's own term with the correction
+                est = rate_safety * rate_meas * (age / rate_age) * max(1.0, err / rate_err)
+                if est < 0.5:
+                    done = done or est / (1.0 - est) * err <= 1.0
             err_prev = err
             if done:
                 converged = True
@@ -655,15 +892,16 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
             return NEWTON_FAILED, t, step_count, save_index, total_iter
         # accept the step
         for i in range(n):
+            a_prev3[i] = a_prev2[i]
+            a_prev2[i] = a_prev[i]
             a_prev[i] = a[i]
             x[i] = xn[i]
             v[i] = vn[i]
             a[i] = anew[i]
-        have_prev = True
-        physical(x, v, a, m, xs, vs, vp, ap, theta)
-        stat[:] = 0.0
-        inertial_forces(x, v, a, model, vp, ap, theta, stat, jac, 0.0, 0.0, 0.0, False, False, 0.0, 1.0)
-        tq = static_forces(t1, x, v, model, xs, vs, vp, theta, stat)
+            stat[i] = 0.0
+        nhist = min(nhist + 1, 3)
+        age += 1
+        tq, p_diss1 = hht_forces(t1, x, v, model, xs, vs, 1.0, stat)
         if prescribed:
             stat[im] -= torque   # the ideal source's torque acts as a source torque
         else:
@@ -671,8 +909,8 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
         for i in range(n):
             fprev[i] = -alpha * stat[i]
         torque_prev[0] = torque
-        p_diss1 = dissipation_power(xs, vs, model)
-        p_in1 = torque * vp[im] - load_torque(vp[6 * ld + 5], drive)[0] * vp[6 * ld + 5]
+        wl = v[il] + (v[im] if il != im else 0.0)
+        p_in1 = torque * v[im] - load_torque(wl, drive)[0] * wl
         acc_work[0] += 0.5 * h * (p_in0 + p_in1)
         acc_work[1] += 0.5 * h * (p_diss0 + p_diss1)
         p_in0 = p_in1

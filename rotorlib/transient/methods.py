@@ -28,9 +28,14 @@ class HHT:
     Step rule when `dt` is None: dt = 1 / (points_per_period · f_max), with f_max =
     `max_frequency_hz` if given, else 4 × the top running frequency of the source (its no-load or
     largest prescribed speed), so that 4fu is resolved with `points_per_period` steps per period.
-    Newton stops when the remaining correction of every DOF is below newton_tol + newton_rtol·|x_i|
-    [m, rad] (estimated from the contraction rate; the relative part is what lets the motor angle,
-    ~1e4 rad after a run-up, converge in double precision).
+    Newton stops when the remaining correction of every DOF is below newton_tol + newton_rtol ×
+    min(|x_i|, βh/γ |v_i|) [m, rad] (estimated from the contraction rate; the relative part is what
+    lets the motor angle, ~1e4 rad after a run-up, converge in double precision, and its velocity
+    form keeps the motor speed converging relatively too). The iteration matrix is refactored every
+    `refactor_every` steps (modified Newton). A step may stop after its first correction when a
+    contraction rate measured at an earlier step with the same matrix, scaled by the matrix's age and
+    by `rate_safety`, says the remaining error is below the tolerance; `rate_safety = inf` always
+    iterates at least twice.
     """
 
     alpha: float = -0.05
@@ -42,6 +47,7 @@ class HHT:
     max_iterations: int = 10
     jacobian_every_iteration: bool = False
     refactor_every: int = 8
+    rate_safety: float = 1e3
 
     def __post_init__(self):
         if isinstance(self.alpha, bool) or not isinstance(self.alpha, (int, float)) or \
@@ -59,6 +65,10 @@ class HHT:
         if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int) or \
                 not 1 <= self.max_iterations <= 100:
             raise ValueError(f"HHT max_iterations = {self.max_iterations!r}; expected an integer in [1, 100]")
+        if isinstance(self.rate_safety, bool) or not isinstance(self.rate_safety, (int, float)) or \
+                not self.rate_safety >= 1.0:
+            raise ValueError(f"HHT rate_safety = {self.rate_safety!r} is not allowed; expected a number in [1, inf]")
+        object.__setattr__(self, "rate_safety", float(self.rate_safety))
         if isinstance(self.refactor_every, bool) or not isinstance(self.refactor_every, int) or \
                 not 1 <= self.refactor_every <= 10000:
             raise ValueError(f"HHT refactor_every = {self.refactor_every!r}; expected an integer in [1, 10000] steps")
