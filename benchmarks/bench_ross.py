@@ -242,102 +242,91 @@ def _disk_amplitude(ds, node):
 
 # --------------------------------------------------------------------------------------------------
 # profile of the HHT step
-_DRIVER_SRC = """
-def pieces(model, x, v, a, reps, which, h, beta, gamma):
-    n = x.shape[0]
-    kl = model[3]
-    m = int(model[10][1])
-    xs, vs, vp, ap = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    th = np.empty(n // 6)
-    res = np.zeros(n)
-    stat = np.zeros(n)
-    tmp = np.zeros(n)
-    jac = np.zeros_like(model[0])     # the kernels' band layout, whichever it is
-    en = np.empty(5)
-    K.physical(x, v, a, m, xs, vs, vp, ap, th)
-    # a factor for the solves: the step's Jacobian, factored once
-    K.inertial_forces(x, v, a, model, vp, ap, th, res, jac, 1.0, gamma * h, beta * h * h, True)
-    K.static_jacobian(0.0, xs, vs, vp, th, model, jac, gamma * h, beta * h * h, 1.0)
-    j0 = jac.copy()
-    lu = jac.copy()
-    K.band_lu(lu, kl)
-    acc = 0.0
-    for _ in range(reps):
-        if which == 0:
-            K.physical(x, v, a, m, xs, vs, vp, ap, th)
-        elif which == 1:
-            {INERT}
-        elif which == 2:
-            {INERT_JAC}
-        elif which == 3:
-            K.static_forces(0.0, x, v, model, xs, vs, vp, th, stat)
-        elif which == 4:
-            K.static_jacobian(0.0, xs, vs, vp, th, model, jac, gamma * h, beta * h * h, 1.0)
-        elif which == 5:
-            jac[:, :] = j0   # a fresh copy of the unfactored matrix (its cost is subtracted)
-            K.band_lu(jac, kl)
-        elif which == 6:
-            for i in range(n):
-                res[i] = 1e-3 * (i % 7)
-            K.band_solve(lu, kl, res)
-        elif which == 7:
-            acc += K.dissipation_power(xs, vs, model)
-        elif which == 8:
-            K.energies(x, v, model, en)
-            acc += en[0]
-        elif which == 9:
-            jac[:, :] = 0.0
-            stat[:] = 0.0
-        elif which == 10:
-            # predictor, update and copies of one Newton iteration (the loops of hht_run)
-            for i in range(n):
-                xs[i] = x[i] + h * v[i] + h * h * (0.5 - beta) * a[i]
-                vs[i] = v[i] + h * (1.0 - gamma) * a[i]
-                res[i] = -res[i] * 1e-30
-                ap[i] = a[i] + res[i]
-        elif which == 11:
-            # the copy of which == 5 alone
-            jac[:, :] = j0
-    return acc + res[0] + jac[0, 0]
-
-"""
+PIECES = ["hht_inertia (M(q_α) a)", "hht_forces (h(q, v) + f)", "factor_solve", "refactor (Jacobian, band LU, pattern)",
+          "energies_into (each save)", "step vector loops"]
 
 
 def _profile_driver():
-    """A numba driver that calls one kernel piece `reps` times (compiled here, not cached).
-
-    When inertial_forces takes the weights wa, wv (acceleration and velocity terms apart, as the
-    current hht_run calls it: once with each per Newton iteration), one timed call is the mean of
-    the two partial calls; else it is the full call."""
-    import inspect
+    """A numba driver that calls one piece of hht_run `reps` times (compiled here, not cached)."""
     import numba as nb
     from rotorlib.transient import _kernels as K
-    params = inspect.signature(K.inertial_forces.py_func).parameters
-    partial = "wa" in params and "wv" in params
-    call = "K.inertial_forces(x, v, a, model, vp, ap, th, res, jac, 1.0, gamma * h, beta * h * h, {want}"
-    if partial:
-        one = call + ", False, 1.0, 0.0)\n            " + call + ", False, 0.0, 1.0)"
-    else:
-        one = call + ")"
-    src = _DRIVER_SRC.replace("{INERT}", one.format(want="False")).replace("{INERT_JAC}", one.format(want="True"))
-    ns = {"np": np, "K": K}
-    exec(compile(src, "<bench_ross driver>", "exec"), ns)
-    return nb.njit(cache=False)(ns["pieces"]), (2 if partial else 1)
 
+    @nb.njit(cache=False)
+    def pieces(model, x, v, a, reps, which, h, alpha):
+        n = x.shape[0]
+        kl = model[3]
+        beta, gamma = 0.25 * (1.0 - alpha) ** 2, 0.5 - alpha
+        opa = 1.0 + alpha
+        m = int(model[10][1])
+        xs, vs, vp, ap, th = K.coordinate_buffers(n)
+        res = np.zeros(n)
+        stat = np.zeros(n)
+        en = np.empty(5)
+        xa = x.copy()
+        jac0 = np.empty_like(model[0])
+        M0, Kb, Cb = model[0], model[1], model[2]
+        for i in range(n):
+            for r in range(2 * kl + 1):
+                jac0[i, r] = M0[i, r] + opa * (gamma * h * Cb[i, r] + beta * h * h * Kb[i, r])
+        jac = jac0.copy()
+        f_ptr = np.empty(2 * n + 1, dtype=np.uint64)
+        f_idx = np.empty(2 * kl * n + 1, dtype=np.uint64)
+        f_val = np.empty(2 * kl * n + 1)
+        f_dinv = np.empty(n)
+        K.band_lu(jac, kl)
+        K.factor_pattern(jac, kl, f_ptr, f_idx, f_val, f_dinv)
+        acc = 0.0
+        for _ in range(reps):
+            if which == 0:
+                K.hht_inertia(x, x, alpha, a, model, ap, res)
+            elif which == 1:
+                tq, p = K.hht_forces(0.0, x, v, model, xs, vs, opa, res)
+                acc += p
+            elif which == 2:
+                for i in range(n):
+                    res[i] = 1e-3 * (i % 7)
+                K.factor_solve(f_ptr, f_idx, f_val, f_dinv, res)
+            elif which == 3:
+                # what hht_run does when it refactors (its `want` branch)
+                jac[:, :] = jac0
+                K.physical(xa, v, a, m, xs, vs, vp, ap, th)
+                K.inertial_forces(xa, v, a, model, vp, ap, th, stat, jac, 1.0, 0.0, opa * beta * h * h, True,
+                                  False, 1.0, 0.0)
+                K.physical(x, v, a, m, xs, vs, vp, ap, th)
+                K.inertial_forces(x, v, a, model, vp, ap, th, stat, jac, 0.0, gamma * h * opa,
+                                  beta * h * h * opa, True, False, 0.0, 1.0)
+                K.static_jacobian(0.0, xs, vs, vp, th, model, jac, gamma * h, beta * h * h, opa, False)
+                K.band_lu(jac, kl)
+                K.factor_pattern(jac, kl, f_ptr, f_idx, f_val, f_dinv)
+            elif which == 4:
+                K.energies_into(x, v, model, en, xs, vs, vp, ap, th, stat)
+                acc += en[0]
+            elif which == 5:
+                # predictor, Newton update and acceptance copies of one step (the loops of hht_run)
+                err = 0.0
+                for i in range(n):
+                    xs[i] = x[i] + h * v[i] + h * h * (0.5 - beta) * a[i]
+                    vs[i] = v[i] + h * (1.0 - gamma) * a[i]
+                    ap[i] = 4.0 * a[i] - 6.0 * a[i] + 4.0 * a[i] - a[i]
+                    da = 1e-30 * res[i]
+                    ap[i] += da
+                    err = max(err, abs(da) / (1e-13 + 1e-12 * min(abs(xs[i]), abs(vs[i]))))
+                    stat[i] = 0.0
+                    res[i] = -alpha * ap[i]
+                acc += err
+        return acc + res[0] + jac[0, 0] + stat[0]
 
-PIECES = ["physical", "inertial_forces", "inertial_forces + Jacobian", "static_forces", "static_jacobian",
-          "band_lu", "band_solve", "dissipation_power", "energies", "zero jac + stat", "step vector loops",
-          "(copy for band_lu)"]
+    return pieces
 
 
 def profile_step(model, x, v, a, iters, save_every, reps, rounds=7):
     """ns per call of every piece, and the calls per step of hht_run with `iters` Newton iterations."""
-    pieces, calls_per_rep = _profile_driver()
-    h = DT
-    beta, gamma = 0.25 * 1.05 ** 2, 0.55
+    import rotorlib as rl
+    pieces = _profile_driver()
+    h, alpha = DT, rl.HHT().alpha
     c0 = time.perf_counter()
     for w in range(len(PIECES)):
-        pieces(model, x, v, a, 2, w, h, beta, gamma)
+        pieces(model, x, v, a, 2, w, h, alpha)
     compile_s = time.perf_counter() - c0
     # rounds over all the pieces in turn (so a burst of load on the shared machine hits them all),
     # thread CPU time, median over the rounds
@@ -345,63 +334,38 @@ def profile_step(model, x, v, a, iters, save_every, reps, rounds=7):
     for _ in range(rounds):
         for w in range(len(PIECES)):
             t0 = time.thread_time()
-            pieces(model, x, v, a, reps, w, h, beta, gamma)
+            pieces(model, x, v, a, reps, w, h, alpha)
             samples[w].append((time.thread_time() - t0) / reps * 1e9)
     ns = [float(np.median(sm)) for sm in samples]
-    ns[1] /= calls_per_rep      # the mean of the two partial calls (see _profile_driver)
-    ns[2] /= calls_per_rep
-    ns[5] = max(ns[5] - ns[11], 0.0)   # band_lu without the copy that refreshes its input
     return ns, step_weights(iters, save_every), compile_s
 
 
 def step_weights(iters, save_every):
-    """How often one hht_run step calls each piece, read off hht_run's source (the kernels change):
-
-    calls inside the Newton loop count `iters` times, those after it once; the Jacobian pieces
-    (band_lu, static_jacobian, inertial_forces with want_jac) count once per factorisation, i.e.
-    1 / HHT.refactor_every per step when the method has a refactor interval (modified Newton),
-    else once per step."""
-    import inspect
+    """How often one hht_run step calls each piece: the Newton loop's residual and solve `iters` times,
+    hht_forces once more at the accepted state, a refactor every HHT.refactor_every steps (modified
+    Newton; a step needing > 3 iterations refactors too, rare at constant speed), energies at a save."""
     import rotorlib as rl
-    from rotorlib.transient import _kernels as K
-    src = inspect.getsource(K.hht_run.py_func)
-    loop_start = src.index("for it in range(max_iter)")
-    accept = src.index("# accept the step") if "# accept the step" in src else len(src)
-    body, after = src[loop_start:accept], src[accept:]
-    every = getattr(rl.HHT(), "refactor_every", 1) or 1
-    fact = 1.0 / every
-
-    def count(text, name):
-        return text.count(name + "(")
-
-    inert_loop = count(body, "inertial_forces")
-    w = {
-        "physical": iters * count(body, "physical") + count(after, "physical"),
-        "inertial_forces": iters * inert_loop + count(after, "inertial_forces") - fact * inert_loop,
-        "inertial_forces + Jacobian": fact * inert_loop,
-        "static_forces": iters * count(body, "static_forces") + count(after, "static_forces"),
-        "static_jacobian": fact * count(body, "static_jacobian"),
-        "band_lu": fact * count(body, "band_lu"),
-        "band_solve": iters * count(body, "band_solve"),
-        "dissipation_power": count(after, "dissipation_power"),
-        "energies": 1.0 / save_every,
-        "zero jac + stat": iters,
-        "step vector loops": iters + 1,
-        "(copy for band_lu)": 0.0,
-    }
+    every = rl.HHT().refactor_every
+    w = {PIECES[0]: iters, PIECES[1]: iters + 1.0, PIECES[2]: iters, PIECES[3]: 1.0 / every,
+         PIECES[4]: 1.0 / save_every, PIECES[5]: 1.0}
     return {k: float(v) for k, v in w.items()}
 
 
 def flop_counts(model, iters, lu_per_step=1.0):
     """Flops of one step's essential work: `lu_per_step` band LUs, `iters` solves and residuals."""
-    M0, K, C, kl, g_rows = model[0], model[1], model[2], int(model[3]), model[4]
+    from rotorlib.transient import _kernels as K
+    M0, Kb, C, kl, g_rows = model[0], model[1], model[2], int(model[3]), model[4]
     n = model[8].shape[0]
     lu = sum(min(kl, n - 1 - k) * (1 + 2 * min(kl, n - 1 - k)) for k in range(n))
-    solve = 2 * 2 * sum(min(kl, n - 1 - k) for k in range(n)) + n
-    nnz = int(np.count_nonzero(M0) + np.count_nonzero(K) + np.count_nonzero(C))
-    residual = 2 * nnz + g_rows.shape[0] * (4 * 4 * 2 * 4 + 24) + 12 * model[9].shape[0] + 3 * n
+    # the solve runs on the factor's non-zeros (factor_pattern) of an iteration matrix of the model
+    it = (M0 + 1e-5 * C + 1e-8 * Kb).copy()
+    K.band_lu(it, kl)
+    factor_nnz = int(np.count_nonzero(it)) - n
+    solve = 2 * factor_nnz + n
+    nnz = int(np.count_nonzero(M0) + np.count_nonzero(Kb) + np.count_nonzero(C))
+    residual = 2 * nnz + g_rows.shape[0] * (3 * 4 * 4 * 2 + 24) + 12 * model[9].shape[0] + 3 * n
     return dict(lu=lu, solve=solve, residual=residual, step=lu_per_step * lu + iters * (solve + residual),
-                band_nnz=nnz, band_full=3 * (2 * kl + 1) * n)
+                band_nnz=nnz, band_full=3 * (2 * kl + 1) * n, factor_nnz=factor_nnz)
 
 
 def machine_flop_rate():
@@ -543,10 +507,10 @@ def main(argv=None):
     pred = sum(ns[i] * per_step[PIECES[i]] for i in range(len(PIECES)))
     measured = records[0]["rl_cpu_ns_1"] * n
     prow = [[PIECES[i], ns[i], per_step[PIECES[i]], ns[i] * per_step[PIECES[i]],
-             100 * ns[i] * per_step[PIECES[i]] / measured] for i in range(len(PIECES) - 1)]
+             100 * ns[i] * per_step[PIECES[i]] / measured] for i in range(len(PIECES))]
     prow.append(["sum of the pieces", float("nan"), float("nan"), pred, 100 * pred / measured])
     prow.append(["measured step (save1, thread CPU)", float("nan"), float("nan"), measured, 100.0])
-    lu_per_step = per_step["band_lu"]
+    lu_per_step = per_step[PIECES[3]]
     fl = flop_counts(model, iters, lu_per_step)
     gvec, gsca = machine_flop_rate()
     floor_vec = fl["step"] / gvec
@@ -556,8 +520,9 @@ def main(argv=None):
           ["piece", "ns/call", "calls/step", "ns/step", "% of step"], prow,
           [f"pieces timed in a loop from a numba driver (thread CPU time, median of 7 rounds of {reps} calls; driver compile "
            f"{prof_compile:.1f} s); 'step vector loops' = predictor / update loops of hht_run",
-           f"flops of the essential work of a step: band LU {fl['lu']} (x{lu_per_step:.3g}), solve {fl['solve']} (x{iters:.0f}), "
-           f"residual {fl['residual']} (x{iters:.0f}; band matvecs on {fl['band_nnz']} non-zeros "
+           f"flops of the essential work of a step: band LU {fl['lu']} (x{lu_per_step:.3g}), solve {fl['solve']} "
+           f"(x{iters:.2f}, on the {fl['factor_nnz']} non-zeros of the factor), "
+           f"residual {fl['residual']} (x{iters:.2f}; band matvecs on {fl['band_nnz']} non-zeros "
            f"of {fl['band_full']} stored) = {fl['step']} flops",
            f"machine: {gvec:.2f} GFLOP/s (vectorised axpy in cache), {gsca:.2f} GFLOP/s (band-LU-like loop), numba, 1 thread",
            f"floor = {floor_vec:.0f} ns/step ({floor_vec / n:.0f} ns/DOF) at the axpy rate, {floor_sca:.0f} ns/step "

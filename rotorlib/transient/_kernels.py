@@ -241,6 +241,17 @@ def physical(xq, vq, aq, m, xs, vs, vp, ap, theta):
 
 
 @nb.njit(cache=True)
+def twist_coordinates(xq, vq, im, xs, vs):
+    """xs, vs = the state with the motor slot im zeroed (twists only); returns (φ, φ̇)."""
+    for i in range(xq.shape[0]):
+        xs[i] = xq[i]
+        vs[i] = vq[i]
+    xs[im] = 0.0
+    vs[im] = 0.0
+    return xq[im], vq[im]
+
+
+@nb.njit(cache=True)
 def coordinate_buffers(n):
     """Work arrays for `physical`: xs, vs, vp, ap (n,) and theta (n // 6,)."""
     return np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n // 6)
@@ -258,12 +269,12 @@ def _twist_terms(xs, vs, a, b):
     conical whirl then strains nothing (its Cardan θz carries −(a²/4) sin 2Ωt, which Δc cancels)."""
     ia = 6 * a
     ib = 6 * b
-    dx = xs[ib + 3] - xs[ia + 3]
-    sy = xs[ia + 4] + xs[ib + 4]
-    dvx = vs[ib + 3] - vs[ia + 3]
-    svy = vs[ia + 4] + vs[ib + 4]
-    plain = xs[ib + 5] - xs[ia + 5]
-    plain_rate = vs[ib + 5] - vs[ia + 5]
+    dx = xs[_u(ib + 3)] - xs[_u(ia + 3)]
+    sy = xs[_u(ia + 4)] + xs[_u(ib + 4)]
+    dvx = vs[_u(ib + 3)] - vs[_u(ia + 3)]
+    svy = vs[_u(ia + 4)] + vs[_u(ib + 4)]
+    plain = xs[_u(ib + 5)] - xs[_u(ia + 5)]
+    plain_rate = vs[_u(ib + 5)] - vs[_u(ia + 5)]
     corr = 0.5 * dx * sy
     corr_rate = 0.5 * (dvx * sy + dx * svy)
     return plain, plain_rate, corr, corr_rate, dx, sy, dvx, svy
@@ -289,16 +300,16 @@ def torsion_forces(xs, vs, tors, out, weight=1.0):
     power = 0.0
     for e in range(tors.shape[0]):
         ia, ib, k, c, torque, corr, corr_rate, dx, sy, dvx, svy = _spring_torque(xs, vs, tors, e)
-        plain_rate = vs[ib + 5] - vs[ia + 5]
+        plain_rate = vs[_u(ib + 5)] - vs[_u(ia + 5)]
         power += c * (2.0 * plain_rate * corr_rate + corr_rate * corr_rate)
         extra = weight * (k * corr + c * corr_rate)
         wt = 0.5 * weight * torque
-        out[ib + 5] += extra
-        out[ia + 5] -= extra
-        out[ib + 3] += wt * sy
-        out[ia + 3] -= wt * sy
-        out[ia + 4] += wt * dx
-        out[ib + 4] += wt * dx
+        out[_u(ib + 5)] += extra
+        out[_u(ia + 5)] -= extra
+        out[_u(ib + 3)] += wt * sy
+        out[_u(ia + 3)] -= wt * sy
+        out[_u(ia + 4)] += wt * dx
+        out[_u(ib + 4)] += wt * dx
     return power
 
 
@@ -414,30 +425,29 @@ def inertial_forces(xq, vq, aq, model, vp, ap, theta, out, jac, ca, cv, cx, want
         tz = g_tz[b]
         wz = vp[tz]
         az = ap[tz]
-        B = g_b[b]
         for c in range(4):
-            xc[c] = xq[g_cols[b, c]]
-            vc[c] = vq[g_cols[b, c]]
-            vr[c] = vq[g_rows[b, c]]
-            ar[c] = aq[g_rows[b, c]]
+            xc[c] = xq[_u(g_cols[b, c])]
+            vc[c] = vq[_u(g_cols[b, c])]
+            vr[c] = vq[_u(g_rows[b, c])]
+            ar[c] = aq[_u(g_rows[b, c])]
         for r in range(4):
             s1 = 0.0
             s2 = 0.0
             s3 = 0.0
             s4 = 0.0
             for c in range(4):
-                s1 += B[r, c] * xc[c]
-                s2 += B[r, c] * vc[c]
-                s3 += B[c, r] * vr[c]
-                s4 += B[c, r] * ar[c]
+                s1 += g_b[b, r, c] * xc[c]
+                s2 += g_b[b, r, c] * vc[c]
+                s3 += g_b[b, c, r] * vr[c]
+                s4 += g_b[b, c, r] * ar[c]
             bd[r] = s1
             bv[r] = s2
             btv[r] = s3
             bta[r] = s4
         etz = 0.0
         for r in range(4):
-            out[g_rows[b, r]] += wa * az * bd[r] + wv * wz * bv[r]
-            out[g_cols[b, r]] -= wv * wz * btv[r]
+            out[_u(g_rows[b, r])] += wa * az * bd[r] + wv * wz * bv[r]
+            out[_u(g_cols[b, r])] -= wv * wz * btv[r]
             etz += wa * ar[r] * bd[r] + wv * vr[r] * bv[r]
         out[tz] += etz
         if want_jac:
@@ -451,8 +461,8 @@ def inertial_forces(xq, vq, aq, model, vp, ap, theta, out, jac, ca, cv, cx, want
                 for c in range(4):
                     jj = g_cols[b, c]
                     ii = g_rows[b, c]
-                    _jadd(jac, kl, i, jj, (wv * cv * wz + wa * cx * az) * B[r, c])
-                    _jadd(jac, kl, j, ii, -wv * cv * wz * B[c, r])
+                    _jadd(jac, kl, i, jj, (wv * cv * wz + wa * cx * az) * g_b[b, r, c])
+                    _jadd(jac, kl, j, ii, -wv * cv * wz * g_b[b, c, r])
     for k in range(unb.shape[0]):
         node = int(unb[k, 0])
         mu, e, ph = unb[k, 1], unb[k, 2], unb[k, 3]
@@ -520,47 +530,69 @@ def to_state_increment(dphys, m):
 def energies(xq, vq, model, out):
     """out[:] = kinetic, strain, weight potential energy [J], dissipation power [W], and the angular
     momentum conjugate to φ, Σ_i ∂T/∂θ̇z_i [kg·m²/s]."""
+    n = xq.shape[0]
+    xs, vs, vp, ap, theta = coordinate_buffers(n)
+    energies_into(xq, vq, model, out, xs, vs, vp, ap, theta, np.empty(n))
+
+
+@nb.njit(cache=True)
+def energies_into(xq, vq, model, out, xs, vs, vp, ap, theta, tmp):
+    """`energies` with its work arrays given (xs, vs, vp, ap, tmp (n,), theta (n // 6,)): no allocation;
+    M0, K and C in one pass over their CSR pattern."""
     M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors, sp_ptr, sp_idx, sp_val = model
     n = xq.shape[0]
-    m = int(drive[1])
-    xs, vs, vp, ap, theta = coordinate_buffers(n)
-    zero = np.zeros(n)
-    physical(xq, vq, zero, m, xs, vs, vp, ap, theta)
-    tmp = np.zeros(n)
-    csr_matvec(sp_ptr, sp_idx, sp_val, 0, vp, tmp, 1.0)
-    kin = 0.5 * np.dot(vp, tmp)
+    im = 6 * int(drive[1]) + 5
+    phi, phid = twist_coordinates(xq, vq, im, xs, vs)
+    for i in range(n):
+        vp[i] = vq[i]
+    for i in range(5, n, 6):
+        if i != im:
+            vp[i] += phid
+    kin = 0.0
+    strain = 0.0
+    dissipation = 0.0
+    pot = 0.0
     momentum = 0.0
-    for k in range(n // 6):
-        momentum += tmp[6 * k + 5]
+    for i in range(n):
+        sm = 0.0
+        sk = 0.0
+        sc = 0.0
+        for k in range(sp_ptr[i], sp_ptr[i + 1]):
+            j = sp_idx[k]
+            sm += sp_val[0, k] * vp[j]
+            sk += sp_val[1, k] * xs[j]
+            sc += sp_val[2, k] * vs[j]
+        kin += 0.5 * vp[i] * sm
+        strain += 0.5 * xs[i] * sk
+        dissipation += vs[i] * sc
+        pot -= f_grav[i] * xs[i]
+        if i % 6 == 5:
+            momentum += sm
     for b in range(g_rows.shape[0]):
-        wz = vp[g_tz[b]]
-        B = g_b[b]
+        wz = vp[_u(g_tz[b])]
         for r in range(4):
             s = 0.0
             for c in range(4):
-                s += B[r, c] * xq[g_cols[b, c]]
-            kin += wz * vq[g_rows[b, r]] * s
-            momentum += vq[g_rows[b, r]] * s
+                s += g_b[b, r, c] * xq[_u(g_cols[b, c])]
+            vr = vq[_u(g_rows[b, r])]
+            kin += wz * vr * s
+            momentum += vr * s
     g = drive[7]
-    pot = 0.0
-    for i in range(n):
-        pot -= f_grav[i] * xs[i]
     for k in range(unb.shape[0]):
         node = int(unb[k, 0])
         mu, e, ph = unb[k, 1], unb[k, 2], unb[k, 3]
-        th = theta[node] + ph
-        w = vp[6 * node + 5]
+        it = 6 * node + 5
+        th = phi + ph + (xq[it] if it != im else 0.0)
+        w = vp[it]
         cross = mu * e * (-np.sin(th) * vq[6 * node] + np.cos(th) * vq[6 * node + 1])
         kin += w * cross
         momentum += cross
         pot += mu * g * e * np.sin(th)
     tors_strain, tors_power = torsion_energy(xs, vs, tors)
-    strain = 0.5 * csr_quadratic(sp_ptr, sp_idx, sp_val, 1, xs, xs) + tors_strain
-    dissipation = csr_quadratic(sp_ptr, sp_idx, sp_val, 2, vs, vs) + tors_power
     out[0] = kin
-    out[1] = strain
+    out[1] = strain + tors_strain
     out[2] = pot
-    out[3] = dissipation
+    out[3] = dissipation + tors_power
     out[4] = momentum
 
 
@@ -584,15 +616,8 @@ def hht_forces(t, xq, vq, model, xs, vs, weight, out):
     dissipation power vsᵀ C vs plus the corrected twists' part [W])."""
     M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors, sp_ptr, sp_idx, sp_val = model
     n = xq.shape[0]
-    m = int(drive[1])
-    im = 6 * m + 5
-    phi = xq[im]
-    phid = vq[im]
-    for i in range(n):
-        xs[i] = xq[i]
-        vs[i] = vq[i]
-    xs[im] = 0.0
-    vs[im] = 0.0
+    im = 6 * int(drive[1]) + 5
+    phi, phid = twist_coordinates(xq, vq, im, xs, vs)
     # C vs + K xs − weight, and vsᵀ C vs on the way
     power = 0.0
     for i in range(n):
@@ -642,9 +667,9 @@ def hht_forces(t, xq, vq, model, xs, vs, weight, out):
         c = np.cos(th)
         w = vq[it] + (phid if it != im else 0.0)
         me = mu * e
-        out[iu] -= weight * me * w * w * c
-        out[iv] -= weight * me * w * w * s
-        out[it] += weight * mu * g * e * c
+        out[_u(iu)] -= weight * me * w * w * c
+        out[_u(iv)] -= weight * me * w * w * s
+        out[_u(it)] += weight * mu * g * e * c
     torque, _ = source_torque(t, phid, drive, tab_x, tab_y)
     out[im] -= weight * torque
     ld = int(drive[4])
@@ -918,7 +943,7 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
         t = t1
         step_count += 1
         if step_count % save_every == 0 and save_index < nsave:
-            energies(x, v, model, en)
+            energies_into(x, v, model, en, xs, vs, vp, ap, theta, stat)
             out_time[save_index] = t
             out_x[save_index, :] = x
             out_v[save_index, :] = v
