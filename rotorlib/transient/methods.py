@@ -47,7 +47,7 @@ class HHT:
     max_iterations: int = 10
     jacobian_every_iteration: bool = False
     refactor_every: int = 8
-    rate_safety: float = 1e3
+    rate_safety: float = 1e2
 
     def __post_init__(self):
         if isinstance(self.alpha, bool) or not isinstance(self.alpha, (int, float)) or \
