@@ -32,7 +32,7 @@ class HHT:
     min(|x_i|, βh/γ |v_i|) [m, rad] (estimated from the contraction rate; the relative part is what
     lets the motor angle, ~1e4 rad after a run-up, converge in double precision, and its velocity
     form keeps the motor speed converging relatively too). The iteration matrix is refactored every
-    `refactor_every` steps (modified Newton). A step may stop after its first correction when a
+    `refactor_every` steps (16; modified Newton). A step may stop after its first correction when a
     contraction rate measured at an earlier step with the same matrix, scaled by the matrix's age and
     by `rate_safety`, says the remaining error is below the tolerance; `rate_safety = inf` always
     iterates at least twice.
@@ -46,7 +46,7 @@ class HHT:
     newton_rtol: float = 1e-12
     max_iterations: int = 10
     jacobian_every_iteration: bool = False
-    refactor_every: int = 8
+    refactor_every: int = 16
     rate_safety: float = 1e2
 
     def __post_init__(self):
