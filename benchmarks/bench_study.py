@@ -2,9 +2,9 @@
 
     .venv/bin/python benchmarks/bench_study.py [--points-dt 2.5e-5] [--repeat 5]
 
-Not a test: prints a table and asserts nothing. The study is 8 Jeffcott run-ups (4 stall torques
-x 2 unbalance scales, 15 s simulated, HHT); every run recomputes all points (force=True) in a
-temporary folder. Targets: 2 workers >= 1.8x the points per minute of 1 worker; the Dask route
+Not a test: prints a table and asserts nothing. The study is 8 points of the shipped Sommerfeld map
+(paper rotor, 10 s simulated each, HHT: 4 stall torques x 2 unbalance scales); every run recomputes
+all points (force=True) in a temporary folder. Targets: 2 workers >= 1.8x the points per minute of 1 worker; the Dask route
 (submit -> worker -> produce_or_load -> result) < 5 % slower than the same task called directly.
 Also the hardware ceiling: the same point in 1 and 2 concurrent plain processes (what any process
 pool could reach). Saves the numbers to results/benchmarks/study.nc. Timings are noisy on a shared
@@ -28,7 +28,6 @@ from rotorlib import project
 from rotorlib import study as st
 
 
-T_END = 15.0   # s simulated per point: ~2 s of work, so the study's fixed costs (~0.5 s) weigh little
 
 _CEILING_SRC = """
 import statistics, sys, time, warnings
@@ -64,14 +63,18 @@ def hardware_ceiling(point: dict, repeat: int = 3) -> dict:
             "ceiling": 2.0 * alone / statistics.mean(together)}
 
 
-def bench_study(dt: float) -> st.Study:
+def bench_study(dt: float | None) -> st.Study:
+    """8 points of the shipped Sommerfeld map (data/studies/sommerfeld_map.toml: the paper rotor, its
+    t_end and HHT step): a sub-grid of 4 stall torques x 2 unbalance scales around the capture threshold."""
+    shipped = st.load_study(project.datadir("studies", "sommerfeld_map.toml"))
+    fixed = dict(shipped.fixed)
+    if dt is not None:
+        fixed["dt"] = dt
     return st.study_from_dict({
         "name": "bench_study",
-        "function": "rotorlib.study:sommerfeld_point",
-        "fixed": {"rotor_file": "data/rotors/jeffcott.toml", "no_load_speed_rpm": 4000.0,
-                  "critical_speed_rpm": 3018.0, "t_end": T_END, "save_dt": 1e-3, "method": "HHT",
-                  "dt": dt},
-        "grid": {"stall_torque": [8.0, 10.0, 12.0, 16.0], "unbalance_scale": [24.0, 32.0]},
+        "function": shipped.function,
+        "fixed": fixed,
+        "grid": {"stall_torque": [2.0, 3.0, 4.0, 6.0], "unbalance_scale": [1.0, 2.0]},
         "collect": {"quantities": ["captured", "final_speed_rpm"]},
     }, source="benchmarks/bench_study.py")
 
@@ -94,14 +97,15 @@ def _load() -> str:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--points-dt", type=float, default=2.5e-5, help="HHT step of each point [s]")
+    parser.add_argument("--points-dt", type=float, default=None,
+                        help="HHT step of each point [s] (default: the shipped study's)")
     parser.add_argument("--repeat", type=int, default=5, help="repetitions of the overhead timing")
     args = parser.parse_args(argv)
 
     study = bench_study(args.points_dt)
     n = len(study.points())
     tmp = Path(tempfile.mkdtemp(prefix="rotorlib-bench-study-"))
-    print(f"benchmark: {n} points of {study.fixed['t_end']} s simulated (HHT dt = {args.points_dt:g} s), "
+    print(f"benchmark: {n} points of {study.fixed['t_end']} s simulated (HHT dt = {study.fixed['dt']:g} s), "
           f"{os.cpu_count()} cores, load average {_load()}")
 
     rows = {}
@@ -181,9 +185,9 @@ def main(argv=None) -> int:
          "dask_task_s": ((), overhead["dask_s"], {"units": "s"}),
          "dask_overhead": ((), dask_over, {"description": "dask_task_s / direct_task_s - 1"})},
         coords={"workers": list(rows)},
-        attrs={"title": "rotorlib.study benchmark", "points": n, "hht_dt": args.points_dt,
+        attrs={"title": "rotorlib.study benchmark", "points": n, "hht_dt": study.fixed["dt"],
                "parameters": project.canonical_json({"benchmark": "study", "points": n,
-                                                     "hht_dt": args.points_dt,
+                                                     "hht_dt": study.fixed["dt"],
                                                      "repeat": args.repeat}),
                "cpu_count": os.cpu_count() or 0, "load_average": _load()})
     path = rl.save(out, project.resultsdir("benchmarks", "study.nc"), overwrite=True)
