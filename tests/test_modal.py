@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 import pytest
+import scipy.linalg
 import xarray as xr
 
 import rotorlib as rl
@@ -233,6 +234,164 @@ def test_sparse_solver_keeps_converged_pairs_when_arpack_stops_at_its_limit(monk
     monkeypatch.setattr(linear.spla, "eigs", stops_at_limit(3))
     with pytest.raises(spla.ArpackNoConvergence):
         _campbell(LinearModel(rotor, dense_max=10), speeds, 6)
+
+
+def anisotropic_rotor(n_elements=16):
+    """Damped and gyroscopic, on anisotropic cross-coupled bearings: a real (not plane-split) lateral block."""
+    seg = rl.ShaftSegment(1.0, 0.05, STEEL_PP, elements=n_elements)
+    return rl.Rotor(name="anisotropic", segments=(seg,), materials=(STEEL_PP,),
+                    disks=(rl.Disk(n_elements // 2, 20.0, 0.5, 0.25),),
+                    bearings=(rl.Bearing(0, 2e7, kyy=3e7, kxy=4e6, kyx=-4e6, cxx=2e3, cyy=3e3, kzz=1e8),
+                              rl.Bearing(n_elements, 2.5e7, kyy=3.5e7, cxx=2e3, cyy=2.5e3)))
+
+
+def count_arpack(monkeypatch):
+    """The speeds [rad/s] at which the sparse solver runs ARPACK on a lateral block (filled as it runs)."""
+    import rotorlib.modal._linear as linear
+
+    calls = []
+    arpack = linear._Block._arpack
+
+    def counted(self, omega, *args):
+        if self.name == "lateral":
+            calls.append(omega)
+        return arpack(self, omega, *args)
+
+    monkeypatch.setattr(linear._Block, "_arpack", counted)
+    return calls
+
+
+def lateral_reference(model, omega):
+    """All eigenvalues of the lateral block (dense scipy.linalg.eig of its state matrix) and its M, K, D."""
+    dofs = model.blocks[0].dofs
+    M, K, C, G = (a[dofs][:, dofs].toarray() for a in (model.M, model.K, model.C, model.G))
+    n = len(dofs)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, K), -np.linalg.solve(M, C + omega * G)]])
+    return scipy.linalg.eigvals(A), (M, K, C + omega * G)
+
+
+@pytest.mark.parametrize("rotor", [anisotropic_rotor(), pinned_shaft(20)], ids=["real", "complex-planes"])
+def test_sparse_continuation_gives_exact_eigenpairs_of_the_full_model(rotor, monkeypatch):
+    """A sparse block over a sweep: ARPACK at the first speed, Newton continuation after it. Every
+    pair is an eigenpair of the full model (dense eig to 1e-9, backward error at rounding level)
+    and the set is ARPACK's: the 2 n_want + 12 values nearest the shift (here all oscillatory)."""
+    calls = count_arpack(monkeypatch)
+    model = LinearModel(rotor, dense_max=10)
+    block = model.blocks[0]
+    assert not block.dense and block._qep is not None
+    n_want = 16
+    k = 2 * n_want + 12
+    for s in np.linspace(0.0, 12000.0, 13):
+        omega = s * RPM
+        modes = model.solve(omega, n_want, blocks=(0,))
+        ref, (M, K, D) = lateral_reference(model, omega)
+        up = ref[ref.imag > 0]
+        n_up = k if block.planes is not None else k // 2      # a real problem: conjugate pairs count 2
+        nearest = up[np.argsort(np.abs(up - linear_shift()))[:n_up]]
+        by_frequency = np.sort(modes.eigenvalue.imag), np.sort(nearest.imag)
+        np.testing.assert_allclose(*by_frequency, rtol=1e-9)
+        for lam, x in zip(modes.eigenvalue, modes.vectors[block.dofs].T):
+            residual = np.linalg.norm((lam * lam * M + lam * D + K) @ x)
+            scale = (abs(lam) ** 2 * np.linalg.norm(M) + abs(lam) * np.linalg.norm(D) + np.linalg.norm(K))
+            assert residual <= 1e-13 * scale * np.linalg.norm(x)
+    assert calls == [0.0]                                     # every later speed was continued
+
+
+def linear_shift():
+    import rotorlib.modal._linear as linear
+
+    return linear.SPARSE_SHIFT
+
+
+def test_sparse_continuation_falls_back_to_arpack(monkeypatch):
+    """A continuation that does not converge (forced), or a speed step beyond what the set's margin
+    allows, leaves that speed to ARPACK: the same Campbell diagram as the dense solver."""
+    import rotorlib.modal._linear as linear
+
+    rotor = anisotropic_rotor()
+    speeds = np.array([0.0, 1000.0, 2000.0, 3000.0])
+    ref = _campbell(LinearModel(rotor), speeds, 6)
+    calls = count_arpack(monkeypatch)
+    got = _campbell(LinearModel(rotor, dense_max=10), speeds, 6)
+    assert len(calls) == 1
+    np.testing.assert_allclose(got.frequency_hz.values, ref.frequency_hz.values, rtol=1e-9)
+    np.testing.assert_allclose(got.damping_ratio.values, ref.damping_ratio.values, atol=1e-9)
+    # a step of 40000 rpm: the modes outside the set may have come nearer than its edge
+    model = LinearModel(rotor, dense_max=10)
+    calls.clear()
+    model.solve(0.0, 16)
+    model.solve(40000 * RPM, 16)
+    assert len(calls) == 2
+    # no Newton step converges: ARPACK at every speed
+    monkeypatch.setattr(linear._BandedQEP, "newton",
+                        lambda self, omega, lam, X, real=None, gap=None: (lam, X, np.full(len(lam), np.inf)))
+    calls.clear()
+    got = _campbell(LinearModel(rotor, dense_max=10), speeds, 6)
+    assert len(calls) == len(speeds)
+    np.testing.assert_allclose(got.frequency_hz.values, ref.frequency_hz.values, rtol=1e-8)   # ARPACK alone
+    np.testing.assert_allclose(got.damping_ratio.values, ref.damping_ratio.values, atol=1e-8)
+
+
+def test_undamped_non_gyroscopic_blocks_solve_the_symmetric_pencil():
+    """Axial and torsional blocks (C = 0, G = 0, symmetric M, K): eigh of (K, M) gives the modes of
+    the general eigenproblem, with Re λ = 0."""
+    rotor = anisotropic_rotor()
+    model, general = LinearModel(rotor), LinearModel(rotor)
+    for block in general.blocks:
+        block._conservative = False
+    assert [b._conservative for b in model.blocks] == [False, True, True]
+    a, g = model.solve(0.0, 20, blocks=(1, 2)), general.solve(0.0, 20, blocks=(1, 2))
+    assert len(a) == len(g) > 10
+    np.testing.assert_allclose(a.eigenvalue.imag, g.eigenvalue.imag, rtol=1e-10)
+    assert (a.eigenvalue.real == 0).all()
+    assert np.abs(g.eigenvalue.real).max() < 1e-8 * np.abs(g.eigenvalue).max()
+    np.testing.assert_allclose(np.diag(model.mac(a.vectors, g.vectors)), 1.0, atol=1e-10)
+
+
+def test_sparse_undamped_non_gyroscopic_blocks_solve_the_symmetric_pencil(monkeypatch):
+    """Sparse axial and torsional blocks (the torsion here with its rigid-body mode): eigsh of (K, M)
+    near −σ², not ARPACK on the state space; the same modes as the dense solver."""
+    import rotorlib.modal._linear as linear
+
+    arpack = []
+    real = linear._Block._arpack
+    monkeypatch.setattr(linear._Block, "_arpack", lambda self, *a: arpack.append(self.name) or real(self, *a))
+    rotor = pinned_shaft(20)
+    sparse, dense = LinearModel(rotor, dense_max=10), LinearModel(rotor)
+    assert [b._symmetric_pencil for b in sparse.blocks] == [False, True, True]
+    for b, n in ((1, 14), (2, 13)):         # k = 2·8 + 12 values, ± pairs: 14 modes (torsion: one rigid)
+        a, d = sparse.solve(0.0, 8, blocks=(b,)), dense.solve(0.0, 8, blocks=(b,))
+        assert len(a) == n
+        np.testing.assert_allclose(a.eigenvalue.imag, d.eigenvalue.imag[:n], rtol=1e-10)
+        assert (a.eigenvalue.real == 0).all()
+        np.testing.assert_allclose(np.abs(np.diag(sparse.mac(a.vectors, d.vectors[:, :n]))), 1.0, atol=1e-8)
+    assert arpack == []
+
+
+def test_continued_values_are_matched_to_their_predictions():
+    """Newton may converge the two members of a close pair the other way round: the path is re-ordered;
+    two predictions on one value, or a complex pair turned real, are refused."""
+    block = LinearModel(pinned_shaft(20), dense_max=10).blocks[0]
+    pred = np.array([-1 + 100j, -1 + 101j, -2 + 300j])
+    eta = np.zeros(3)
+    np.testing.assert_array_equal(block._match(pred[[1, 0, 2]], pred, eta), [1, 0, 2])
+    assert block._match(np.array([-1 + 100.6j, -1 + 99.0j, -2 + 300j]), pred, eta) is None      # both on 100.6
+    assert block._match(pred, pred, np.array([0, np.inf, 0])) is None          # not converged
+    real = LinearModel(anisotropic_rotor(), dense_max=10).blocks[0]
+    assert real._real and real._match(np.array([-5.0 + 0j, -1 + 101j]), np.array([-5 + 1e-3j, -1 + 101j]),
+                                      np.zeros(2)) is None
+
+
+def test_block_mac_is_the_mac_of_same_block_pairs():
+    import rotorlib.modal._linear as linear
+
+    model = LinearModel(pinned_shaft(40))
+    assert model.n_dof > linear.BLOCK_MAC_MIN                 # the block-wise products
+    modes = model.solve(1000.0, 12)
+    X, b = modes.vectors, modes.block
+    assert len(set(b)) == 3
+    np.testing.assert_allclose(model.block_mac(X, b, X, b), np.where(b[:, None] == b[None, :], model.mac(X, X), 0.0),
+                               atol=1e-12)
 
 
 def test_tracking_across_crossings_without_block_split():

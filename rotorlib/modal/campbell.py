@@ -102,7 +102,7 @@ def _assign(model: LinearModel, prev_vec, f_pred, cand: Modes, prev_block, f_sca
     n_t = prev_vec.shape[1]
     if len(cand) == 0:
         return np.full(n_t, -1)
-    mac = model.mac(prev_vec, cand.vectors)
+    mac = model.block_mac(prev_vec, prev_block, cand.vectors, cand.block)
     fc = cand.frequency_hz
     scale = np.maximum(np.abs(f_pred), f_scale)[:, None]
     cost = (1.0 - mac) + FREQ_WEIGHT * np.abs(fc[None, :] - f_pred[:, None]) / scale
