@@ -2,7 +2,8 @@
 
     .venv/bin/python benchmarks/bench_study.py [--points-dt 2.5e-5] [--repeat 5]
 
-Not a test: prints a table and asserts nothing. The study is 8 points of the shipped Sommerfeld map
+Not a test: prints a table and asserts nothing. Rounds of (1 worker, 2 workers) back to back (--rounds), the
+median of their ratios. The study is 8 points of the shipped Sommerfeld map
 (paper rotor, 10 s simulated each, HHT: 4 stall torques x 2 unbalance scales); every run recomputes
 all points (force=True) in a temporary folder. Targets: 2 workers >= 1.8x the points per minute of 1 worker; the Dask route
 (submit -> worker -> produce_or_load -> result) < 5 % slower than the same task called directly.
@@ -100,6 +101,7 @@ def main(argv=None) -> int:
     parser.add_argument("--points-dt", type=float, default=None,
                         help="HHT step of each point [s] (default: the shipped study's)")
     parser.add_argument("--repeat", type=int, default=5, help="repetitions of the overhead timing")
+    parser.add_argument("--rounds", type=int, default=3, help="rounds of (1 worker, 2 workers) runs")
     args = parser.parse_args(argv)
 
     study = bench_study(args.points_dt)
@@ -108,23 +110,25 @@ def main(argv=None) -> int:
     print(f"benchmark: {n} points of {study.fixed['t_end']} s simulated (HHT dt = {study.fixed['dt']:g} s), "
           f"{os.cpu_count()} cores, load average {_load()}")
 
-    rows = {}
+    rounds = {1: [], 2: []}
     overhead = {}
-    for workers in (1, 2):
+    # rounds of (1 worker, 2 workers) back to back: the machine's own speed drifts (other guests of
+    # the host), so each ratio compares two runs close in time, and the median of the rounds is kept
+    for rnd, workers in [(r, w) for r in range(args.rounds) for w in (1, 2)]:
         t0 = time.perf_counter()
         cluster, client = st.local_cluster(workers)
         try:
             client.run(st._warm_up)
             start_s = time.perf_counter() - t0
             t = time.perf_counter()
-            ds = st.run(study, client, progress=False, force=True, results_dir=tmp / f"w{workers}",
+            ds = st.run(study, client, progress=False, force=True, results_dir=tmp / f"w{workers}-{rnd}",
                         verbose=False)
             wall = time.perf_counter() - t
-            rows[workers] = {"wall_s": wall, "points_per_min": 60.0 * n / wall,
+            rounds[workers].append({"wall_s": wall, "points_per_min": 60.0 * n / wall,
                              "task_s": float(ds.attrs["task_seconds"]),
                              "task_cpu_s": float(ds.attrs["task_cpu_seconds"]), "cluster_start_s": start_s,
-                             "failed": int(ds.attrs["points_failed"])}
-            if workers == 1:
+                             "failed": int(ds.attrs["points_failed"])})
+            if workers == 1 and rnd == 0:
                 # one point: the same task called directly in this process, and through Dask
                 point = study.points()[0]
                 ref = study.function
@@ -147,8 +151,11 @@ def main(argv=None) -> int:
             client.close()
             cluster.close()
 
+    ratios = [a["wall_s"] / b["wall_s"] for a, b in zip(rounds[1], rounds[2])]
+    rows = {w: {k: statistics.median(r[k] for r in rounds[w]) for k in rounds[w][0]} for w in (1, 2)}
+    print("speed-up per round (1 then 2 workers, back to back): " + ", ".join(f"{x:.2f}x" for x in ratios))
     ceiling = hardware_ceiling(study.points()[0])
-    ratio = rows[2]["points_per_min"] / rows[1]["points_per_min"]
+    ratio = statistics.median(ratios)
     dask_over = overhead["dask_s"] / overhead["direct_s"] - 1.0
     store_over = overhead["direct_s"] / overhead["function_s"] - 1.0
     print()
@@ -158,7 +165,7 @@ def main(argv=None) -> int:
         print(f"{w:>7}  {r['wall_s']:>9.2f}  {r['points_per_min']:>10.1f}  {r['task_s']:>15.2f}  "
               f"{r['task_cpu_s']:>8.2f}  {r['task_cpu_s'] / r['task_s']:>8.2f}  "
               f"{r['cluster_start_s']:>17.1f}  {r['failed']:>6}")
-    print(f"speed-up 2 vs 1 worker: {ratio:.2f}x (target >= 1.8x); a task cpu/wall well below 1 means "
+    print(f"speed-up 2 vs 1 worker (median of the rounds): {ratio:.2f}x (target >= 1.8x); a task cpu/wall well below 1 means "
           f"the cores were shared with other processes")
     print(f"hardware ceiling: one point alone {ceiling['alone_s']:.3f} s, with a second plain process running "
           f"the same {ceiling['concurrent_s']:.3f} s -> 2 processes can give at most {ceiling['ceiling']:.2f}x; "
