@@ -299,7 +299,7 @@ def _profile_driver():
                 K.band_lu(jac, kl)
                 K.factor_pattern(jac, kl, f_ptr, f_idx, f_val, f_dinv)
             elif which == 4:
-                K.energies_into(x, v, model, en, xs, vs, vp, ap, th, stat)
+                K.energies_into(x, v, model, en, xs, vs, vp)
                 acc += en[0]
             elif which == 5:
                 # predictor, Newton update and acceptance copies of one step (the loops of hht_run)

@@ -281,6 +281,12 @@ def _twist_terms(xs, vs, a, b):
 
 
 @nb.njit(cache=True)
+def _twist_power(c, plain_rate, corr_rate):
+    """Dashpot power of the corrected twist minus its linear part: c (Δ̇c² − Δ̇²) [W]."""
+    return c * (2.0 * plain_rate * corr_rate + corr_rate * corr_rate)
+
+
+@nb.njit(cache=True)
 def _spring_torque(xs, vs, tors, e):
     """First DOFs of both nodes, k_t, c_t, the torque k_t Δc + c_t Δ̇c of spring e and the twist terms."""
     a = int(tors[e, 0])
@@ -300,8 +306,7 @@ def torsion_forces(xs, vs, tors, out, weight=1.0):
     power = 0.0
     for e in range(tors.shape[0]):
         ia, ib, k, c, torque, corr, corr_rate, dx, sy, dvx, svy = _spring_torque(xs, vs, tors, e)
-        plain_rate = vs[_u(ib + 5)] - vs[_u(ia + 5)]
-        power += c * (2.0 * plain_rate * corr_rate + corr_rate * corr_rate)
+        power += _twist_power(c, vs[_u(ib + 5)] - vs[_u(ia + 5)], corr_rate)
         extra = weight * (k * corr + c * corr_rate)
         wt = 0.5 * weight * torque
         out[_u(ib + 5)] += extra
@@ -366,7 +371,7 @@ def torsion_energy(xs, vs, tors):
         c = tors[e, 3]
         plain, plain_rate, corr, corr_rate, dx, sy, dvx, svy = _twist_terms(xs, vs, int(tors[e, 0]), int(tors[e, 1]))
         strain += k * (plain * corr + 0.5 * corr * corr)
-        power += c * (2.0 * plain_rate * corr_rate + corr_rate * corr_rate)
+        power += _twist_power(c, plain_rate, corr_rate)
     return strain, power
 
 
@@ -531,14 +536,13 @@ def energies(xq, vq, model, out):
     """out[:] = kinetic, strain, weight potential energy [J], dissipation power [W], and the angular
     momentum conjugate to φ, Σ_i ∂T/∂θ̇z_i [kg·m²/s]."""
     n = xq.shape[0]
-    xs, vs, vp, ap, theta = coordinate_buffers(n)
-    energies_into(xq, vq, model, out, xs, vs, vp, ap, theta, np.empty(n))
+    energies_into(xq, vq, model, out, np.empty(n), np.empty(n), np.empty(n))
 
 
 @nb.njit(cache=True)
-def energies_into(xq, vq, model, out, xs, vs, vp, ap, theta, tmp):
-    """`energies` with its work arrays given (xs, vs, vp, ap, tmp (n,), theta (n // 6,)): no allocation;
-    M0, K and C in one pass over their CSR pattern."""
+def energies_into(xq, vq, model, out, xs, vs, vp):
+    """`energies` with its work arrays xs, vs, vp (n,) given: no allocation; M0, K and C in one pass
+    over their CSR pattern."""
     M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors, sp_ptr, sp_idx, sp_val = model
     n = xq.shape[0]
     im = 6 * int(drive[1]) + 5
@@ -742,7 +746,7 @@ def hht_inertia(xq, x_old, alpha, aq, model, ap, out):
 @nb.njit(cache=True)
 def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_iter, jac_every_iter,
             refactor_every, save_every, step_count, save_index, out_x, out_v, out_torque, out_energy, out_time,
-            acc_work, fprev, torque_prev, rate_age_max=8, rate_safety=1e3):
+            acc_work, fprev, torque_prev, rate_age_max=8, rate_safety=100.0):
     """Integrate from t to t_stop with fixed steps dt (HHT-α, Newton on the full residual).
 
     The iteration matrix is factored at the first step of the call, every `refactor_every` steps and
@@ -754,9 +758,9 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
     ~1e4 rad angle. The step is accepted when the remaining error is ≤ 1: err ≤ 1, or the
     contraction rate θ times the last correction, θ/(1 − θ) err ≤ 1 (Hairer & Wanner, Radau5), with
     θ measured at this step's second iteration, or, on the first, measured at an earlier step with the
-    same factored matrix, at most `rate_age_max` steps ago, grown in proportion to the matrix's age and by
-    a safety factor `rate_safety` (the rate grows as the matrix ages; a step whose estimate does not
-    allow it simply iterates again, and measures).
+    same factored matrix (at least one step old), at most `rate_age_max` steps ago, grown in proportion
+    to the matrix's age and to the size of the correction, and by a safety factor `rate_safety` (a step
+    whose estimate does not allow it simply iterates again, and measures).
     Saves every `save_every` steps (counted by step_count) into the out_* arrays at save_index.
     Returns (status, t, step_count, save_index, iterations); acc_work = [input work, dissipated],
     fprev = α-part of the previous step's forces, torque_prev = [source torque of the last step]."""
@@ -807,9 +811,8 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
     bh2 = beta * dt * dt
     vx = beta * dt / gamma
     # powers at the start of the step, for the trapezoidal work and dissipation integrals
-    for i in range(n):
-        stat[i] = 0.0
-    _, p_diss0 = hht_forces(t, x, v, model, xs, vs, 0.0, stat)
+    twist_coordinates(x, v, im, xs, vs)
+    p_diss0 = dissipation_power(xs, vs, model)
     wl0 = v[il] + (v[im] if il != im else 0.0)
     p_in0 = torque_prev[0] * v[im] - load_torque(wl0, drive)[0] * wl0
     while t < t_stop - 1e-12 * dt:
@@ -943,7 +946,7 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
         t = t1
         step_count += 1
         if step_count % save_every == 0 and save_index < nsave:
-            energies_into(x, v, model, en, xs, vs, vp, ap, theta, stat)
+            energies_into(x, v, model, en, xs, vs, vp)
             out_time[save_index] = t
             out_x[save_index, :] = x
             out_v[save_index, :] = v
