@@ -243,7 +243,7 @@ def _disk_amplitude(ds, node):
 # --------------------------------------------------------------------------------------------------
 # profile of the HHT step
 PIECES = ["hht_inertia (M(q_α) a)", "hht_forces (h(q, v) + f)", "factor_solve", "refactor (Jacobian, band LU, pattern)",
-          "energies_into (each save)", "step vector loops"]
+          "kinetic_energy (each save)", "step vector loops"]
 
 
 def _profile_driver():
@@ -261,7 +261,6 @@ def _profile_driver():
         xs, vs, vp, ap, th = K.coordinate_buffers(n)
         res = np.zeros(n)
         stat = np.zeros(n)
-        en = np.empty(5)
         xa = x.copy()
         jac0 = np.empty_like(model[0])
         M0, Kb, Cb = model[0], model[1], model[2]
@@ -280,7 +279,7 @@ def _profile_driver():
             if which == 0:
                 K.hht_inertia(x, x, alpha, a, model, ap, res)
             elif which == 1:
-                tq, p = K.hht_forces(0.0, x, v, model, xs, vs, opa, res)
+                tq, p, _, _ = K.hht_forces(0.0, x, v, model, xs, vs, opa, res)
                 acc += p
             elif which == 2:
                 for i in range(n):
@@ -299,8 +298,8 @@ def _profile_driver():
                 K.band_lu(jac, kl)
                 K.factor_pattern(jac, kl, f_ptr, f_idx, f_val, f_dinv)
             elif which == 4:
-                K.energies_into(x, v, model, en, xs, vs, vp)
-                acc += en[0]
+                kin, mom = K.kinetic_energy(x, v, model, vp)
+                acc += kin
             elif which == 5:
                 # predictor, Newton update and acceptance copies of one step (the loops of hht_run)
                 err = 0.0

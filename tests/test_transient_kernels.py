@@ -430,6 +430,28 @@ def test_torsion_energy_matches_numpy(rotor, case):
     assert abs(strain) > 0 and abs(power) > 0
 
 
+def test_energies_match_numpy(rotor, case):
+    """energies (kinetic from kinetic_energy, the static ones from hht_forces' pass) against the NumPy
+    T(q, q̇), ½ qᵀ K q + the torsion's V, the weight's potential, q̇ᵀ C q̇ + 2 R, and Σ ∂T/∂θ̇z (T is
+    quadratic in q̇: the central difference along every θz at once is exact)."""
+    q, qd, n = case["q"], case["qd"], rotor.n_dof
+    asm = rl.assemble(rotor)
+    out = np.empty(5)
+    K.energies(case["xq"], case["vq"], case["model"], out)
+    pot_t, ray_t = _torsion_terms(rotor, q, qd)
+    spin = np.zeros(n)
+    spin[5::6] = 1.0
+    ref = [_kinetic(rotor, q, qd), 0.5 * q @ (asm.K @ q) + pot_t, _weight_potential(rotor, q),
+           qd @ (asm.C @ qd) + 2.0 * ray_t, 0.5 * (_kinetic(rotor, q, qd + spin) - _kinetic(rotor, q, qd - spin))]
+    for name, got, want in zip(("kinetic", "strain", "weight", "dissipation", "momentum"), out, ref):
+        assert got == pytest.approx(want, rel=1e-10), name
+        assert want != 0.0, name
+    # the static energies of hht_forces are those of its own force pass, whatever the weight
+    xs, vs, f = np.empty(n), np.empty(n), np.zeros(n)
+    _, power, strain, pot = K.hht_forces(0.0, case["xq"], case["vq"], case["model"], xs, vs, 0.3, f)
+    assert (power, strain, pot) == pytest.approx(tuple(out[[3, 1, 2]]), rel=1e-13)
+
+
 # ------------------------------------------------------------------------------------------------
 # the HHT stepper's one-pass residual pieces
 def test_hht_pieces_match_lagrange(rotor, case):
@@ -465,7 +487,7 @@ def test_hht_pieces_match_general_kernels(rotor, case, alpha):
     torque_ref = K.static_forces(0.3, xq, vq, model, xs, vs, vp, theta, ref)
     power_ref = K.dissipation_power(xs, vs, model)
     out = np.zeros(n)
-    torque, power = K.hht_forces(0.3, xq, vq, model, np.empty(n), np.empty(n), 1.0 + alpha, out)
+    torque, power, _, _ = K.hht_forces(0.3, xq, vq, model, np.empty(n), np.empty(n), 1.0 + alpha, out)
     _by_dof_close(out, (1.0 + alpha) * ref, 1e-12)
     assert torque == pytest.approx(torque_ref, rel=1e-14) and torque != 0.0
     assert power == pytest.approx(power_ref, rel=1e-12) and power > 0.0

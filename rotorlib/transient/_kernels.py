@@ -19,6 +19,11 @@ every Newton iteration use it and the band arrays serve the Jacobian.
 drive = [code, motor node, p0, p1, load node, viscous, quadratic, gravity, alpha]
 code: 0 linear motor T = p0 (1 − Ω/p1); 1 ramp T = p0 + p1 t; 2 table T(Ω) from (tab_x, tab_y);
 3 prescribed speed Ω(t) from (tab_x = time, tab_y = speed, tab_z = angle at the knots); 4 no source.
+
+Inlining. The small helpers that `hht_forces` calls with arrays (twist coordinates, the torsional
+springs, the source and load torques) are `inline="always"`, inlined by numba itself: a helper left
+to LLVM made numba take a reference (an atomic NRT incref/decref pair) on every array of `model` at
+each call, about 30 % of `hht_forces` (session 4 profile in benchmarks/README.md).
 """
 
 from __future__ import annotations
@@ -168,7 +173,7 @@ def _jadd(jac, kl, i, j, v):
 
 # --------------------------------------------------------------------------------------------------
 # the source
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _interp(x, xs, ys):
     n = xs.shape[0]
     if x <= xs[0]:
@@ -180,7 +185,7 @@ def _interp(x, xs, ys):
     return ys[k] + slope * (x - xs[k]), slope
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def source_torque(t, speed, drive, tab_x, tab_y):
     """Driving torque [N·m] and its derivative with respect to the speed."""
     code = int(drive[0])
@@ -193,7 +198,7 @@ def source_torque(t, speed, drive, tab_x, tab_y):
     return 0.0, 0.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def prescribed_motion(t, tab_x, tab_y, tab_z):
     """Angle [rad], speed [rad/s] and acceleration [rad/s²] of a piecewise-linear speed profile."""
     n = tab_x.shape[0]
@@ -208,7 +213,7 @@ def prescribed_motion(t, tab_x, tab_y, tab_z):
     return tab_z[k] + tab_y[k] * tau + 0.5 * acc * tau * tau, tab_y[k] + acc * tau, acc
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def load_torque(speed, drive):
     """Resisting torque [N·m] and its derivative with respect to the speed."""
     return drive[5] * speed + drive[6] * speed * abs(speed), drive[5] + 2.0 * drive[6] * abs(speed)
@@ -240,7 +245,7 @@ def physical(xq, vq, aq, m, xs, vs, vp, ap, theta):
             ap[i] += phidd
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def twist_coordinates(xq, vq, im, xs, vs):
     """xs, vs = the state with the motor slot im zeroed (twists only); returns (φ, φ̇)."""
     for i in range(xq.shape[0]):
@@ -259,7 +264,7 @@ def coordinate_buffers(n):
 
 # --------------------------------------------------------------------------------------------------
 # Cardan-consistent torsion of the shaft elements and couplings
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _twist_terms(xs, vs, a, b):
     """Plain and corrected twist of the element between nodes a and b and their rates.
 
@@ -280,13 +285,19 @@ def _twist_terms(xs, vs, a, b):
     return plain, plain_rate, corr, corr_rate, dx, sy, dvx, svy
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
+def _twist_strain(k, plain, corr):
+    """Spring energy of the corrected twist minus its linear part: ½ k (Δc² − Δ²) [J]."""
+    return k * (plain * corr + 0.5 * corr * corr)
+
+
+@nb.njit(cache=True, inline="always")
 def _twist_power(c, plain_rate, corr_rate):
     """Dashpot power of the corrected twist minus its linear part: c (Δ̇c² − Δ̇²) [W]."""
     return c * (2.0 * plain_rate * corr_rate + corr_rate * corr_rate)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _spring_torque(xs, vs, tors, e):
     """First DOFs of both nodes, k_t, c_t, the torque k_t Δc + c_t Δ̇c of spring e and the twist terms."""
     a = int(tors[e, 0])
@@ -298,15 +309,18 @@ def _spring_torque(xs, vs, tors, e):
     return 6 * a, 6 * b, k, c, torque, corr, corr_rate, dx, sy, dvx, svy
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def torsion_forces(xs, vs, tors, out, weight=1.0):
     """out += weight × the torsional spring and dashpot forces of the corrected twist minus their
     linear part (k_t Δ, c_t Δ̇, already in K x and C v): U = ½ k_t Δc², R = ½ c_t Δ̇c², force
-    (k_t Δc + c_t Δ̇c) ∇Δc. Returns the dissipation power minus its linear part [W]."""
+    (k_t Δc + c_t Δ̇c) ∇Δc. Returns the dissipation power and the strain energy minus their linear
+    parts [W, J]."""
     power = 0.0
+    strain = 0.0
     for e in range(tors.shape[0]):
         ia, ib, k, c, torque, corr, corr_rate, dx, sy, dvx, svy = _spring_torque(xs, vs, tors, e)
         power += _twist_power(c, vs[_u(ib + 5)] - vs[_u(ia + 5)], corr_rate)
+        strain += _twist_strain(k, xs[_u(ib + 5)] - xs[_u(ia + 5)], corr)
         extra = weight * (k * corr + c * corr_rate)
         wt = 0.5 * weight * torque
         out[_u(ib + 5)] += extra
@@ -315,7 +329,7 @@ def torsion_forces(xs, vs, tors, out, weight=1.0):
         out[_u(ia + 3)] -= wt * sy
         out[_u(ia + 4)] += wt * dx
         out[_u(ib + 4)] += wt * dx
-    return power
+    return power, strain
 
 
 @nb.njit(cache=True)
@@ -370,7 +384,7 @@ def torsion_energy(xs, vs, tors):
         k = tors[e, 2]
         c = tors[e, 3]
         plain, plain_rate, corr, corr_rate, dx, sy, dvx, svy = _twist_terms(xs, vs, int(tors[e, 0]), int(tors[e, 1]))
-        strain += k * (plain * corr + 0.5 * corr * corr)
+        strain += _twist_strain(k, plain, corr)
         power += _twist_power(c, plain_rate, corr_rate)
     return strain, power
 
@@ -536,68 +550,66 @@ def energies(xq, vq, model, out):
     """out[:] = kinetic, strain, weight potential energy [J], dissipation power [W], and the angular
     momentum conjugate to φ, Σ_i ∂T/∂θ̇z_i [kg·m²/s]."""
     n = xq.shape[0]
-    energies_into(xq, vq, model, out, np.empty(n), np.empty(n), np.empty(n))
+    energies_into(xq, vq, model, out, np.empty(n), np.empty(n), np.empty(n), np.zeros(n))
 
 
 @nb.njit(cache=True)
-def energies_into(xq, vq, model, out, xs, vs, vp):
-    """`energies` with its work arrays xs, vs, vp (n,) given: no allocation; M0, K and C in one pass
-    over their CSR pattern."""
+def energies_into(xq, vq, model, out, xs, vs, vp, work):
+    """`energies` with its work arrays xs, vs, vp, work (n,) given: no allocation. The static energies
+    come from `hht_forces` (the forces themselves go to work), the kinetic ones from `kinetic_energy`."""
+    _, power, strain, pot = hht_forces(0.0, xq, vq, model, xs, vs, 1.0, work)
+    kin, momentum = kinetic_energy(xq, vq, model, vp)
+    out[0] = kin
+    out[1] = strain
+    out[2] = pot
+    out[3] = power
+    out[4] = momentum
+
+
+@nb.njit(cache=True)
+def kinetic_energy(xq, vq, model, vp):
+    """(T [J], Σ_i ∂T/∂θ̇z_i [kg·m²/s]) at state coordinates: M0 in one pass over its CSR pattern,
+    the gyroscopic and unbalance terms; fills vp with the physical velocities."""
     M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors, sp_ptr, sp_idx, sp_val = model
     n = xq.shape[0]
     im = 6 * int(drive[1]) + 5
-    phi, phid = twist_coordinates(xq, vq, im, xs, vs)
+    phi, phid = xq[im], vq[im]
     for i in range(n):
         vp[i] = vq[i]
     for i in range(5, n, 6):
         if i != im:
             vp[i] += phid
     kin = 0.0
-    strain = 0.0
-    dissipation = 0.0
-    pot = 0.0
     momentum = 0.0
     for i in range(n):
         sm = 0.0
-        sk = 0.0
-        sc = 0.0
         for k in range(sp_ptr[i], sp_ptr[i + 1]):
-            j = sp_idx[k]
-            sm += sp_val[0, k] * vp[j]
-            sk += sp_val[1, k] * xs[j]
-            sc += sp_val[2, k] * vs[j]
+            sm += sp_val[0, k] * vp[sp_idx[k]]
         kin += 0.5 * vp[i] * sm
-        strain += 0.5 * xs[i] * sk
-        dissipation += vs[i] * sc
-        pot -= f_grav[i] * xs[i]
         if i % 6 == 5:
             momentum += sm
+    # ωz δ̇_rowsᵀ B δ_cols of every gyroscopic block (its ∂/∂ωz is the momentum's part)
     for b in range(g_rows.shape[0]):
         wz = vp[_u(g_tz[b])]
-        for r in range(4):
-            s = 0.0
-            for c in range(4):
-                s += g_b[b, r, c] * xq[_u(g_cols[b, c])]
-            vr = vq[_u(g_rows[b, r])]
-            kin += wz * vr * s
-            momentum += vr * s
-    g = drive[7]
+        r0, r1, r2, r3 = _u(g_rows[b, 0]), _u(g_rows[b, 1]), _u(g_rows[b, 2]), _u(g_rows[b, 3])
+        c0, c1, c2, c3 = _u(g_cols[b, 0]), _u(g_cols[b, 1]), _u(g_cols[b, 2]), _u(g_cols[b, 3])
+        xc0, xc1, xc2, xc3 = xq[c0], xq[c1], xq[c2], xq[c3]
+        bd0 = g_b[b, 0, 0] * xc0 + g_b[b, 0, 1] * xc1 + g_b[b, 0, 2] * xc2 + g_b[b, 0, 3] * xc3
+        bd1 = g_b[b, 1, 0] * xc0 + g_b[b, 1, 1] * xc1 + g_b[b, 1, 2] * xc2 + g_b[b, 1, 3] * xc3
+        bd2 = g_b[b, 2, 0] * xc0 + g_b[b, 2, 1] * xc1 + g_b[b, 2, 2] * xc2 + g_b[b, 2, 3] * xc3
+        bd3 = g_b[b, 3, 0] * xc0 + g_b[b, 3, 1] * xc1 + g_b[b, 3, 2] * xc2 + g_b[b, 3, 3] * xc3
+        s = vq[r0] * bd0 + vq[r1] * bd1 + vq[r2] * bd2 + vq[r3] * bd3
+        kin += wz * s
+        momentum += s
     for k in range(unb.shape[0]):
         node = int(unb[k, 0])
         mu, e, ph = unb[k, 1], unb[k, 2], unb[k, 3]
         it = 6 * node + 5
         th = phi + ph + (xq[it] if it != im else 0.0)
-        w = vp[it]
         cross = mu * e * (-np.sin(th) * vq[6 * node] + np.cos(th) * vq[6 * node + 1])
-        kin += w * cross
+        kin += vp[it] * cross
         momentum += cross
-        pot += mu * g * e * np.sin(th)
-    tors_strain, tors_power = torsion_energy(xs, vs, tors)
-    out[0] = kin
-    out[1] = strain + tors_strain
-    out[2] = pot
-    out[3] = dissipation + tors_power
-    out[4] = momentum
+    return kin, momentum
 
 
 @nb.njit(cache=True)
@@ -617,13 +629,17 @@ def hht_forces(t, xq, vq, model, xs, vs, weight, out):
 
     The same forces as `inertial_forces(wa=0, wv=1)` plus `static_forces`, without the physical
     work arrays. Fills xs, vs with the twist coordinates. Returns (source torque [N·m],
-    dissipation power vsᵀ C vs plus the corrected twists' part [W])."""
+    dissipation power vsᵀ C vs plus the corrected twists' part [W], strain energy ½ xsᵀ K xs plus
+    the corrected twists' part [J], potential energy of the weight [J]) — the static energies cost two
+    multiply-adds per row here, and `energies_into` reads them from this pass."""
     M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors, sp_ptr, sp_idx, sp_val = model
     n = xq.shape[0]
     im = 6 * int(drive[1]) + 5
     phi, phid = twist_coordinates(xq, vq, im, xs, vs)
-    # C vs + K xs − weight, and vsᵀ C vs on the way
+    # C vs + K xs − weight, and vsᵀ C vs, xsᵀ K xs, the weight's potential on the way
     power = 0.0
+    strain = 0.0
+    pot = 0.0
     for i in range(n):
         sc = 0.0
         sk = 0.0
@@ -632,8 +648,13 @@ def hht_forces(t, xq, vq, model, xs, vs, weight, out):
             sc += sp_val[2, k] * vs[j]
             sk += sp_val[1, k] * xs[j]
         power += vs[i] * sc
+        strain += xs[i] * sk
+        pot -= f_grav[i] * xs[i]
         out[i] += weight * (sc + sk - f_grav[i])
-    power += torsion_forces(xs, vs, tors, out, weight)
+    strain *= 0.5
+    tors_power, tors_strain = torsion_forces(xs, vs, tors, out, weight)
+    power += tors_power
+    strain += tors_strain
     # gyroscopic velocity terms: Ω (B δ̇)_rows, −Ω (Bᵀ δ̇_rows)_cols, δ̇_rowsᵀ B δ̇_cols on θz
     for b in range(g_rows.shape[0]):
         tz = _u(g_tz[b])
@@ -674,13 +695,14 @@ def hht_forces(t, xq, vq, model, xs, vs, weight, out):
         out[_u(iu)] -= weight * me * w * w * c
         out[_u(iv)] -= weight * me * w * w * s
         out[_u(it)] += weight * mu * g * e * c
+        pot += mu * g * e * s
     torque, _ = source_torque(t, phid, drive, tab_x, tab_y)
     out[im] -= weight * torque
     ld = int(drive[4])
     il = 6 * ld + 5
     tl, _ = load_torque(vq[il] + (phid if il != im else 0.0), drive)
     out[il] += weight * tl
-    return torque, power
+    return torque, power, strain, pot
 
 
 @nb.njit(cache=True)
@@ -790,7 +812,6 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
     vt = np.empty(n)
     xn = np.empty(n)
     vn = np.empty(n)
-    en = np.empty(5)
     stat = np.zeros(n)
     anew = np.empty(n)
     xa = np.empty(n)
@@ -855,7 +876,7 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
             for i in range(n):
                 res[i] = fprev[i]
             hht_inertia(xn, x, alpha, anew, model, ap, res)
-            torque, _ = hht_forces(t1, xn, vn, model, xs, vs, opa, res)
+            torque, _, _, _ = hht_forces(t1, xn, vn, model, xs, vs, opa, res)
             if prescribed:
                 # the torque the ideal source must supply: the residual of its own equation
                 torque = res[im] / opa
@@ -929,7 +950,7 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
             stat[i] = 0.0
         nhist = min(nhist + 1, 3)
         age += 1
-        tq, p_diss1 = hht_forces(t1, x, v, model, xs, vs, 1.0, stat)
+        tq, p_diss1, strain, pot = hht_forces(t1, x, v, model, xs, vs, 1.0, stat)
         if prescribed:
             stat[im] -= torque   # the ideal source's torque acts as a source torque
         else:
@@ -946,17 +967,18 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
         t = t1
         step_count += 1
         if step_count % save_every == 0 and save_index < nsave:
-            energies_into(x, v, model, en, xs, vs, vp)
+            # the static energies came with the accepted state's forces above
+            kin, momentum = kinetic_energy(x, v, model, vp)
             out_time[save_index] = t
             out_x[save_index, :] = x
             out_v[save_index, :] = v
             out_torque[save_index] = torque
-            out_energy[save_index, 0] = en[0]
-            out_energy[save_index, 1] = en[1]
-            out_energy[save_index, 2] = en[2]
+            out_energy[save_index, 0] = kin
+            out_energy[save_index, 1] = strain
+            out_energy[save_index, 2] = pot
             out_energy[save_index, 3] = acc_work[1]
             out_energy[save_index, 4] = acc_work[0]
-            out_energy[save_index, 5] = en[4]
+            out_energy[save_index, 5] = momentum
             save_index += 1
     return OK, t, step_count, save_index, total_iter
 
@@ -1088,6 +1110,7 @@ def rk_run(model, y, t, t_stop, h, rtol, atol, adaptive, classic4, h_min, save_d
     ynew = np.empty(ny)
     work = np.zeros(1)
     en = np.empty(5)
+    e_xs, e_vs, e_vp, e_work = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     nsave = out_time.shape[0]
     while t < t_stop - 1e-12 * max(h, 1e-300):
         hs = min(h, next_save - t, t_stop - t)
@@ -1143,7 +1166,7 @@ def rk_run(model, y, t, t_stop, h, rtol, atol, adaptive, classic4, h_min, save_d
             t = next_save
             if save_index < nsave:
                 st = rhs(model, t, y, k[0], work)
-                energies(y[:n], y[n:2 * n], model, en)
+                energies_into(y[:n], y[n:2 * n], model, en, e_xs, e_vs, e_vp, e_work)
                 out_time[save_index] = t
                 out_x[save_index, :] = y[:n]
                 out_v[save_index, :] = y[n:2 * n]
