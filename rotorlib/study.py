@@ -555,12 +555,28 @@ def dashboard(client) -> str:
     return link
 
 
+# The local workers run one CPU-bound task each on every core, so whatever else they do is taken from
+# the tasks. A default worker samples its stack every 10 ms (the dashboard's profile), ticks its event
+# loop every 20 ms and polls memory (100 ms) and the system (500 ms): 2 idle default workers with
+# their nannies and scheduler took 14.2 % of one core here, 2.0 % with these settings (session 4,
+# benchmarks/README.md). A cluster of your own (`client=`, `--scheduler`) keeps its own configuration.
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+}
+
+
 def local_cluster(n_workers: int | None = None):
-    """``(cluster, client)``: one single-threaded worker process per core (or ``n_workers``)."""
+    """``(cluster, client)``: one single-threaded worker process per core (or ``n_workers``), with
+    the workers' background sampling turned down (`LOCAL_CLUSTER_CONFIG`)."""
+    import dask
     from distributed import Client, LocalCluster
 
-    cluster = LocalCluster(n_workers=n_workers or _default_workers(), threads_per_worker=1,
-                           processes=True, dashboard_address=":0")
+    with dask.config.set(LOCAL_CLUSTER_CONFIG):
+        cluster = LocalCluster(n_workers=n_workers or _default_workers(), threads_per_worker=1,
+                               processes=True, dashboard_address=":0")
     return cluster, Client(cluster)
 
 

@@ -58,15 +58,26 @@ def small_study(name="small", **grid) -> dict:
 
 @pytest.fixture(scope="module")
 def client():
-    from distributed import Client, LocalCluster
-
     st._warm_up()  # compile (or load) the numba kernels here first: the workers then load the cache
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
-    c = Client(cluster)
+    cluster, c = st.local_cluster(2)   # the cluster rl.study.run starts by default
     c.run(st._warm_up)
     yield c
     c.close()
     cluster.close()
+
+
+def test_local_cluster_workers_run_quiet(client):
+    """The default local cluster: 2 single-threaded worker processes whose background sampling is
+    turned down (LOCAL_CLUSTER_CONFIG reaches the worker processes), and the caller's own dask
+    configuration is left as it was."""
+    import dask
+
+    info = client.scheduler_info()["workers"]
+    assert len(info) == 2 and all(w["nthreads"] == 1 for w in info.values())
+    seen = client.run(lambda: (dask.config.get("distributed.worker.profile.enabled"),
+                               dask.config.get("distributed.admin.tick.interval")))
+    assert set(seen.values()) == {(False, "1s")}
+    assert dask.config.get("distributed.worker.profile.enabled") is True
 
 
 def _data(ds: xr.Dataset) -> xr.Dataset:
