@@ -242,8 +242,8 @@ def _disk_amplitude(ds, node):
 
 # --------------------------------------------------------------------------------------------------
 # profile of the HHT step
-PIECES = ["hht_inertia (M(q_α) a)", "hht_forces (h(q, v) + f)", "factor_solve", "refactor (Jacobian, band LU, pattern)",
-          "kinetic_energy (each save)", "step vector loops"]
+PIECES = ["hht_residual (Newton iterate)", "hht_forces + energies (accepted state)", "factor_solve",
+          "refactor (Jacobian, band LU, pattern)", "step vector loops"]
 
 
 def _profile_driver():
@@ -277,10 +277,10 @@ def _profile_driver():
         acc = 0.0
         for _ in range(reps):
             if which == 0:
-                K.hht_inertia(x, x, alpha, a, model, ap, res)
+                acc += K.hht_residual(0.0, x, v, x, alpha, a, model, xs, vs, ap, stat, res)
             elif which == 1:
-                tq, p, _, _ = K.hht_forces(0.0, x, v, model, xs, vs, opa, res)
-                acc += p
+                tq, p, strain, pot, kin, mom = K.hht_forces(0.0, x, v, model, xs, vs, vp, 1.0, res)
+                acc += p + kin
             elif which == 2:
                 for i in range(n):
                     res[i] = 1e-3 * (i % 7)
@@ -298,9 +298,6 @@ def _profile_driver():
                 K.band_lu(jac, kl)
                 K.factor_pattern(jac, kl, f_ptr, f_idx, f_val, f_dinv)
             elif which == 4:
-                kin, mom = K.kinetic_energy(x, v, model, vp)
-                acc += kin
-            elif which == 5:
                 # predictor, Newton update and acceptance copies of one step (the loops of hht_run)
                 err = 0.0
                 for i in range(n):
@@ -318,7 +315,7 @@ def _profile_driver():
     return pieces
 
 
-def profile_step(model, x, v, a, iters, save_every, reps, rounds=7):
+def profile_step(model, x, v, a, iters, reps, rounds=7):
     """ns per call of every piece, and the calls per step of hht_run with `iters` Newton iterations."""
     import rotorlib as rl
     pieces = _profile_driver()
@@ -336,17 +333,16 @@ def profile_step(model, x, v, a, iters, save_every, reps, rounds=7):
             pieces(model, x, v, a, reps, w, h, alpha)
             samples[w].append((time.thread_time() - t0) / reps * 1e9)
     ns = [float(np.median(sm)) for sm in samples]
-    return ns, step_weights(iters, save_every), compile_s
+    return ns, step_weights(iters), compile_s
 
 
-def step_weights(iters, save_every):
+def step_weights(iters):
     """How often one hht_run step calls each piece: the Newton loop's residual and solve `iters` times,
-    hht_forces once more at the accepted state, a refactor every HHT.refactor_every steps (modified
-    Newton; a step needing > 3 iterations refactors too, rare at constant speed), energies at a save."""
+    hht_forces and the energies once at the accepted state, a refactor every HHT.refactor_every steps
+    (modified Newton; a step needing > 3 iterations refactors too, rare at constant speed)."""
     import rotorlib as rl
     every = rl.HHT().refactor_every
-    w = {PIECES[0]: iters, PIECES[1]: iters + 1.0, PIECES[2]: iters, PIECES[3]: 1.0 / every,
-         PIECES[4]: 1.0 / save_every, PIECES[5]: 1.0}
+    w = {PIECES[0]: iters, PIECES[1]: 1.0, PIECES[2]: iters, PIECES[3]: 1.0 / every, PIECES[4]: 1.0}
     return {k: float(v) for k, v in w.items()}
 
 
@@ -502,7 +498,7 @@ def main(argv=None):
     v[im] = speed
     a = np.zeros(n)
     reps = 2000 if args.quick else 20000
-    ns, per_step, prof_compile = profile_step(model, x, v, a, iters, 1, reps)
+    ns, per_step, prof_compile = profile_step(model, x, v, a, iters, reps)
     pred = sum(ns[i] * per_step[PIECES[i]] for i in range(len(PIECES)))
     measured = records[0]["rl_cpu_ns_1"] * n
     prow = [[PIECES[i], ns[i], per_step[PIECES[i]], ns[i] * per_step[PIECES[i]],

@@ -431,7 +431,7 @@ def test_torsion_energy_matches_numpy(rotor, case):
 
 
 def test_energies_match_numpy(rotor, case):
-    """energies (kinetic from kinetic_energy, the static ones from hht_forces' pass) against the NumPy
+    """energies (all from hht_forces' one pass) against the NumPy
     T(q, q̇), ½ qᵀ K q + the torsion's V, the weight's potential, q̇ᵀ C q̇ + 2 R, and Σ ∂T/∂θ̇z (T is
     quadratic in q̇: the central difference along every θz at once is exact)."""
     q, qd, n = case["q"], case["qd"], rotor.n_dof
@@ -446,28 +446,29 @@ def test_energies_match_numpy(rotor, case):
     for name, got, want in zip(("kinetic", "strain", "weight", "dissipation", "momentum"), out, ref):
         assert got == pytest.approx(want, rel=1e-10), name
         assert want != 0.0, name
-    # the static energies of hht_forces are those of its own force pass, whatever the weight
-    xs, vs, f = np.empty(n), np.empty(n), np.zeros(n)
-    _, power, strain, pot = K.hht_forces(0.0, case["xq"], case["vq"], case["model"], xs, vs, 0.3, f)
-    assert (power, strain, pot) == pytest.approx(tuple(out[[3, 1, 2]]), rel=1e-13)
+    # the energies of hht_forces are those of the state, whatever the weight of its forces
+    xs, vs, vp, f = np.empty(n), np.empty(n), np.empty(n), np.zeros(n)
+    _, power, strain, pot, kin, momentum = K.hht_forces(0.0, case["xq"], case["vq"], case["model"], xs, vs, vp,
+                                                        0.3, f)
+    assert (power, strain, pot, kin, momentum) == pytest.approx(tuple(out[[3, 1, 2, 0, 4]]), rel=1e-13)
 
 
 # ------------------------------------------------------------------------------------------------
 # the HHT stepper's one-pass residual pieces
 def test_hht_pieces_match_lagrange(rotor, case):
-    """hht_inertia at q_α = q (α = 0) plus hht_forces is the residual of Lagrange's equations."""
+    """hht_residual at α = 0 (q_α = q, no earlier forces) is the residual of Lagrange's equations."""
     model, n = case["model"], rotor.n_dof
-    out = np.zeros(n)
+    out = np.full(n, np.nan)        # overwritten, not added to
     xs, vs, ap = np.empty(n), np.empty(n), np.empty(n)
-    K.hht_inertia(case["xq"], case["xq"], 0.0, case["aq"], model, ap, out)
-    K.hht_forces(0.0, case["xq"], case["vq"], model, xs, vs, 1.0, out)
+    K.hht_residual(0.0, case["xq"], case["vq"], case["xq"], 0.0, case["aq"], model, xs, vs, ap, np.zeros(n), out)
     _by_dof_close(out, case["ref"], 1e-9)
 
 
 @pytest.mark.parametrize("alpha", [-0.05, -0.3])
 def test_hht_pieces_match_general_kernels(rotor, case, alpha):
-    """hht_inertia(α) = inertial_forces' acceleration terms at q_α = (1 + α) q − α q_old; hht_forces(w) =
-    w × (inertial_forces' velocity terms + static_forces) at q; its power = dissipation_power."""
+    """hht_residual(α) = fprev + inertial_forces' acceleration terms at q_α = (1 + α) q − α q_old
+    + (1 + α) × hht_forces; hht_forces(w) = w × (inertial_forces' velocity terms + static_forces) at q;
+    its power = dissipation_power."""
     model, n, m = case["model"], rotor.n_dof, rotor.motor_node
     xq, vq, aq = case["xq"], case["vq"], case["aq"]
     x_old = xq + 1e-3 * np.random.default_rng(4).standard_normal(n) * np.abs(xq)
@@ -478,19 +479,22 @@ def test_hht_pieces_match_general_kernels(rotor, case, alpha):
     ref = np.zeros(n)
     K.physical(xa, vq, aq, m, xs, vs, vp, ap, theta)
     K.inertial_forces(xa, vq, aq, model, vp, ap, theta, ref, jac, 0.0, 0.0, 0.0, False, True, 1.0, 0.0)
-    out = np.zeros(n)
-    K.hht_inertia(xq, x_old, alpha, aq, model, np.empty(n), out)
-    _by_dof_close(out, ref, 1e-12)
+    inertia = ref
     ref = np.zeros(n)
     K.physical(xq, vq, aq, m, xs, vs, vp, ap, theta)
     K.inertial_forces(xq, vq, aq, model, vp, ap, theta, ref, jac, 0.0, 0.0, 0.0, False, True, 0.0, 1.0)
     torque_ref = K.static_forces(0.3, xq, vq, model, xs, vs, vp, theta, ref)
     power_ref = K.dissipation_power(xs, vs, model)
     out = np.zeros(n)
-    torque, power, _, _ = K.hht_forces(0.3, xq, vq, model, np.empty(n), np.empty(n), 1.0 + alpha, out)
+    torque, power, *_ = K.hht_forces(0.3, xq, vq, model, np.empty(n), np.empty(n), np.empty(n), 1.0 + alpha, out)
     _by_dof_close(out, (1.0 + alpha) * ref, 1e-12)
     assert torque == pytest.approx(torque_ref, rel=1e-14) and torque != 0.0
     assert power == pytest.approx(power_ref, rel=1e-12) and power > 0.0
+    fprev = np.random.default_rng(5).standard_normal(n) * np.abs(ref).max()
+    out = np.full(n, np.nan)
+    torque = K.hht_residual(0.3, xq, vq, x_old, alpha, aq, model, np.empty(n), np.empty(n), np.empty(n), fprev, out)
+    _by_dof_close(out, fprev + inertia + (1.0 + alpha) * ref, 1e-12)
+    assert torque == pytest.approx(torque_ref, rel=1e-14)
 
 
 def test_factor_solve_matches_band_solve(rotor, case, band_case):

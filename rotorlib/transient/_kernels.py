@@ -20,10 +20,16 @@ drive = [code, motor node, p0, p1, load node, viscous, quadratic, gravity, alpha
 code: 0 linear motor T = p0 (1 − Ω/p1); 1 ramp T = p0 + p1 t; 2 table T(Ω) from (tab_x, tab_y);
 3 prescribed speed Ω(t) from (tab_x = time, tab_y = speed, tab_z = angle at the knots); 4 no source.
 
-Inlining. The small helpers that `hht_forces` calls with arrays (twist coordinates, the torsional
-springs, the source and load torques) are `inline="always"`, inlined by numba itself: a helper left
-to LLVM made numba take a reference (an atomic NRT incref/decref pair) on every array of `model` at
-each call, about 30 % of `hht_forces` (session 4 profile in benchmarks/README.md).
+Inlining. The small helpers that `hht_residual` and `hht_forces` call with arrays (twist coordinates,
+the torsional springs, the gyroscopic blocks, the source and load torques) are `inline="always"`,
+inlined by numba itself: a helper left to LLVM made numba take a reference (an atomic NRT
+incref/decref pair) on every array of `model` at each call, about 30 % of `hht_forces` (session 4
+profile in benchmarks/README.md).
+
+Floating point. The hot path (`hht_residual`, `hht_forces`, `factor_solve`, `hht_run`) is compiled
+with `fastmath={"contract"}` only: a·b + c may become one fused multiply-add (one rounding instead of
+two; no reassociation, NaN and inf keep their meaning, so the finiteness checks stand). It made the
+step 10–15 % cheaper (session 5, benchmarks/README.md).
 """
 
 from __future__ import annotations
@@ -150,7 +156,7 @@ def factor_pattern(lu, kl, ptr, idx, val, dinv):
         dinv[i] = 1.0 / lu[i, kl]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath={'contract'})
 def factor_solve(ptr, idx, val, dinv, b):
     """Solve (LU) x = b in place on the pattern of factor_pattern."""
     n = b.shape[0]
@@ -555,61 +561,14 @@ def energies(xq, vq, model, out):
 
 @nb.njit(cache=True)
 def energies_into(xq, vq, model, out, xs, vs, vp, work):
-    """`energies` with its work arrays xs, vs, vp, work (n,) given: no allocation. The static energies
-    come from `hht_forces` (the forces themselves go to work), the kinetic ones from `kinetic_energy`."""
-    _, power, strain, pot = hht_forces(0.0, xq, vq, model, xs, vs, 1.0, work)
-    kin, momentum = kinetic_energy(xq, vq, model, vp)
+    """`energies` with its work arrays xs, vs, vp, work (n,) given: no allocation. All of them come
+    from the one pass of `hht_forces` (the forces themselves go to work)."""
+    _, power, strain, pot, kin, momentum = hht_forces(0.0, xq, vq, model, xs, vs, vp, 1.0, work)
     out[0] = kin
     out[1] = strain
     out[2] = pot
     out[3] = power
     out[4] = momentum
-
-
-@nb.njit(cache=True)
-def kinetic_energy(xq, vq, model, vp):
-    """(T [J], Σ_i ∂T/∂θ̇z_i [kg·m²/s]) at state coordinates: M0 in one pass over its CSR pattern,
-    the gyroscopic and unbalance terms; fills vp with the physical velocities."""
-    M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors, sp_ptr, sp_idx, sp_val = model
-    n = xq.shape[0]
-    im = 6 * int(drive[1]) + 5
-    phi, phid = xq[im], vq[im]
-    for i in range(n):
-        vp[i] = vq[i]
-    for i in range(5, n, 6):
-        if i != im:
-            vp[i] += phid
-    kin = 0.0
-    momentum = 0.0
-    for i in range(n):
-        sm = 0.0
-        for k in range(sp_ptr[i], sp_ptr[i + 1]):
-            sm += sp_val[0, k] * vp[sp_idx[k]]
-        kin += 0.5 * vp[i] * sm
-        if i % 6 == 5:
-            momentum += sm
-    # ωz δ̇_rowsᵀ B δ_cols of every gyroscopic block (its ∂/∂ωz is the momentum's part)
-    for b in range(g_rows.shape[0]):
-        wz = vp[_u(g_tz[b])]
-        r0, r1, r2, r3 = _u(g_rows[b, 0]), _u(g_rows[b, 1]), _u(g_rows[b, 2]), _u(g_rows[b, 3])
-        c0, c1, c2, c3 = _u(g_cols[b, 0]), _u(g_cols[b, 1]), _u(g_cols[b, 2]), _u(g_cols[b, 3])
-        xc0, xc1, xc2, xc3 = xq[c0], xq[c1], xq[c2], xq[c3]
-        bd0 = g_b[b, 0, 0] * xc0 + g_b[b, 0, 1] * xc1 + g_b[b, 0, 2] * xc2 + g_b[b, 0, 3] * xc3
-        bd1 = g_b[b, 1, 0] * xc0 + g_b[b, 1, 1] * xc1 + g_b[b, 1, 2] * xc2 + g_b[b, 1, 3] * xc3
-        bd2 = g_b[b, 2, 0] * xc0 + g_b[b, 2, 1] * xc1 + g_b[b, 2, 2] * xc2 + g_b[b, 2, 3] * xc3
-        bd3 = g_b[b, 3, 0] * xc0 + g_b[b, 3, 1] * xc1 + g_b[b, 3, 2] * xc2 + g_b[b, 3, 3] * xc3
-        s = vq[r0] * bd0 + vq[r1] * bd1 + vq[r2] * bd2 + vq[r3] * bd3
-        kin += wz * s
-        momentum += s
-    for k in range(unb.shape[0]):
-        node = int(unb[k, 0])
-        mu, e, ph = unb[k, 1], unb[k, 2], unb[k, 3]
-        it = 6 * node + 5
-        th = phi + ph + (xq[it] if it != im else 0.0)
-        cross = mu * e * (-np.sin(th) * vq[6 * node] + np.cos(th) * vq[6 * node + 1])
-        kin += vp[it] * cross
-        momentum += cross
-    return kin, momentum
 
 
 @nb.njit(cache=True)
@@ -620,57 +579,111 @@ def dissipation_power(xs, vs, model):
 
 
 # --------------------------------------------------------------------------------------------------
-# HHT-α residual in one pass per term (the Newton loop's hot path; the Jacobian keeps the
+# the HHT-α residual in one pass per term (the Newton loop's hot path; the Jacobian keeps the
 # general inertial_forces / static_jacobian above)
-@nb.njit(cache=True)
-def hht_forces(t, xq, vq, model, xs, vs, weight, out):
-    """out += weight (h(q, v) + f(t, q, v)): the velocity terms of the inertia (gyroscopic,
-    centrifugal) and every static force of `static_forces`, in one pass, at state coordinates.
+@nb.njit(cache=True, inline="always")
+def _block_dofs(g_rows, g_cols, b):
+    """The row and column DOFs of gyroscopic block b."""
+    return (_u(g_rows[b, 0]), _u(g_rows[b, 1]), _u(g_rows[b, 2]), _u(g_rows[b, 3]),
+            _u(g_cols[b, 0]), _u(g_cols[b, 1]), _u(g_cols[b, 2]), _u(g_cols[b, 3]))
 
-    The same forces as `inertial_forces(wa=0, wv=1)` plus `static_forces`, without the physical
-    work arrays. Fills xs, vs with the twist coordinates. Returns (source torque [N·m],
-    dissipation power vsᵀ C vs plus the corrected twists' part [W], strain energy ½ xsᵀ K xs plus
-    the corrected twists' part [J], potential energy of the weight [J]) — the static energies cost two
-    multiply-adds per row here, and `energies_into` reads them from this pass."""
+
+@nb.njit(cache=True, inline="always")
+def _block_times(g_b, b, y0, y1, y2, y3):
+    """B y of gyroscopic block b (a column-side vector to the rows' side)."""
+    return (g_b[b, 0, 0] * y0 + g_b[b, 0, 1] * y1 + g_b[b, 0, 2] * y2 + g_b[b, 0, 3] * y3,
+            g_b[b, 1, 0] * y0 + g_b[b, 1, 1] * y1 + g_b[b, 1, 2] * y2 + g_b[b, 1, 3] * y3,
+            g_b[b, 2, 0] * y0 + g_b[b, 2, 1] * y1 + g_b[b, 2, 2] * y2 + g_b[b, 2, 3] * y3,
+            g_b[b, 3, 0] * y0 + g_b[b, 3, 1] * y1 + g_b[b, 3, 2] * y2 + g_b[b, 3, 3] * y3)
+
+
+@nb.njit(cache=True, inline="always")
+def _block_transposed_times(g_b, b, y0, y1, y2, y3):
+    """Bᵀ y of gyroscopic block b (a row-side vector to the columns' side)."""
+    return (g_b[b, 0, 0] * y0 + g_b[b, 1, 0] * y1 + g_b[b, 2, 0] * y2 + g_b[b, 3, 0] * y3,
+            g_b[b, 0, 1] * y0 + g_b[b, 1, 1] * y1 + g_b[b, 2, 1] * y2 + g_b[b, 3, 1] * y3,
+            g_b[b, 0, 2] * y0 + g_b[b, 1, 2] * y1 + g_b[b, 2, 2] * y2 + g_b[b, 3, 2] * y3,
+            g_b[b, 0, 3] * y0 + g_b[b, 1, 3] * y1 + g_b[b, 2, 3] * y2 + g_b[b, 3, 3] * y3)
+
+
+@nb.njit(cache=True, inline="always")
+def _unbalance_at(unb, k, xq, phi, im):
+    """DOFs u, v, θz of unbalance k's node, m e [kg·m], and the sine and cosine of its angle."""
+    node = int(unb[k, 0])
+    it = 6 * node + 5
+    th = phi + unb[k, 3] + (xq[it] if it != im else 0.0)
+    return _u(6 * node), _u(6 * node + 1), _u(it), unb[k, 1] * unb[k, 2], np.sin(th), np.cos(th)
+
+
+@nb.njit(cache=True, inline="always")
+def _drive_forces(t, vq, phid, im, drive, tab_x, tab_y, weight, out):
+    """out += weight × (−source torque on the motor's θz, + load torque on the load node's); returns
+    the source torque [N·m]."""
+    torque, _ = source_torque(t, phid, drive, tab_x, tab_y)
+    out[im] -= weight * torque
+    il = 6 * int(drive[4]) + 5
+    tl, _ = load_torque(vq[il] + (phid if il != im else 0.0), drive)
+    out[il] += weight * tl
+    return torque
+
+
+@nb.njit(cache=True, fastmath={'contract'})
+def hht_forces(t, xq, vq, model, xs, vs, vp, weight, out):
+    """out += weight (h(q, v) + f(t, q, v)): the velocity terms of the inertia (gyroscopic,
+    centrifugal) and every static force of `static_forces`, in one pass, at state coordinates, and
+    the energies of the state on the way.
+
+    The same forces as `inertial_forces(wa=0, wv=1)` plus `static_forces`. Fills xs, vs with the
+    twist coordinates and vp with the physical velocities. Returns (source torque [N·m], dissipation
+    power vsᵀ C vs plus the corrected twists' part [W], strain energy ½ xsᵀ K xs plus the corrected
+    twists' part [J], potential energy of the weight [J], kinetic energy T [J], Σ_i ∂T/∂θ̇z_i
+    [kg·m²/s]). HHT calls it once per step, at the accepted state: the energies cost a third product
+    (M0 vp) beside K xs and C vs in the same row loop, and a few multiply-adds per block."""
     M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors, sp_ptr, sp_idx, sp_val = model
     n = xq.shape[0]
     im = 6 * int(drive[1]) + 5
     phi, phid = twist_coordinates(xq, vq, im, xs, vs)
-    # C vs + K xs − weight, and vsᵀ C vs, xsᵀ K xs, the weight's potential on the way
+    for i in range(n):
+        vp[i] = vq[i]
+    for i in range(5, n, 6):
+        if i != im:
+            vp[i] += phid
+    # C vs + K xs − weight; vsᵀ C vs, xsᵀ K xs, vpᵀ M0 vp, the weight's potential on the way
     power = 0.0
     strain = 0.0
     pot = 0.0
+    kin = 0.0
+    momentum = 0.0
     for i in range(n):
+        sm = 0.0
         sc = 0.0
         sk = 0.0
         for k in range(sp_ptr[i], sp_ptr[i + 1]):
             j = sp_idx[k]
+            sm += sp_val[0, k] * vp[j]
             sc += sp_val[2, k] * vs[j]
             sk += sp_val[1, k] * xs[j]
+        kin += vp[i] * sm
+        if i % 6 == 5:
+            momentum += sm
         power += vs[i] * sc
         strain += xs[i] * sk
         pot -= f_grav[i] * xs[i]
         out[i] += weight * (sc + sk - f_grav[i])
+    kin *= 0.5
     strain *= 0.5
     tors_power, tors_strain = torsion_forces(xs, vs, tors, out, weight)
     power += tors_power
     strain += tors_strain
-    # gyroscopic velocity terms: Ω (B δ̇)_rows, −Ω (Bᵀ δ̇_rows)_cols, δ̇_rowsᵀ B δ̇_cols on θz
+    # T ∋ ωz δ̇_rowsᵀ B δ_cols per gyroscopic block: forces Ω (B δ̇)_rows, −Ω (Bᵀ δ̇_rows)_cols,
+    # δ̇_rowsᵀ B δ̇_cols on θz; δ̇_rowsᵀ B δ_cols = δ_cols·(Bᵀ δ̇_rows) is the kinetic energy's part
     for b in range(g_rows.shape[0]):
         tz = _u(g_tz[b])
         wz = vq[tz] + (phid if tz != im else 0.0)
-        r0, r1, r2, r3 = _u(g_rows[b, 0]), _u(g_rows[b, 1]), _u(g_rows[b, 2]), _u(g_rows[b, 3])
-        c0, c1, c2, c3 = _u(g_cols[b, 0]), _u(g_cols[b, 1]), _u(g_cols[b, 2]), _u(g_cols[b, 3])
-        vc0, vc1, vc2, vc3 = vq[c0], vq[c1], vq[c2], vq[c3]
+        r0, r1, r2, r3, c0, c1, c2, c3 = _block_dofs(g_rows, g_cols, b)
         vr0, vr1, vr2, vr3 = vq[r0], vq[r1], vq[r2], vq[r3]
-        bv0 = g_b[b, 0, 0] * vc0 + g_b[b, 0, 1] * vc1 + g_b[b, 0, 2] * vc2 + g_b[b, 0, 3] * vc3
-        bv1 = g_b[b, 1, 0] * vc0 + g_b[b, 1, 1] * vc1 + g_b[b, 1, 2] * vc2 + g_b[b, 1, 3] * vc3
-        bv2 = g_b[b, 2, 0] * vc0 + g_b[b, 2, 1] * vc1 + g_b[b, 2, 2] * vc2 + g_b[b, 2, 3] * vc3
-        bv3 = g_b[b, 3, 0] * vc0 + g_b[b, 3, 1] * vc1 + g_b[b, 3, 2] * vc2 + g_b[b, 3, 3] * vc3
-        bt0 = g_b[b, 0, 0] * vr0 + g_b[b, 1, 0] * vr1 + g_b[b, 2, 0] * vr2 + g_b[b, 3, 0] * vr3
-        bt1 = g_b[b, 0, 1] * vr0 + g_b[b, 1, 1] * vr1 + g_b[b, 2, 1] * vr2 + g_b[b, 3, 1] * vr3
-        bt2 = g_b[b, 0, 2] * vr0 + g_b[b, 1, 2] * vr1 + g_b[b, 2, 2] * vr2 + g_b[b, 3, 2] * vr3
-        bt3 = g_b[b, 0, 3] * vr0 + g_b[b, 1, 3] * vr1 + g_b[b, 2, 3] * vr2 + g_b[b, 3, 3] * vr3
+        bv0, bv1, bv2, bv3 = _block_times(g_b, b, vq[c0], vq[c1], vq[c2], vq[c3])
+        bt0, bt1, bt2, bt3 = _block_transposed_times(g_b, b, vr0, vr1, vr2, vr3)
         ww = weight * wz
         out[r0] += ww * bv0
         out[r1] += ww * bv1
@@ -681,43 +694,39 @@ def hht_forces(t, xq, vq, model, xs, vs, weight, out):
         out[c2] -= ww * bt2
         out[c3] -= ww * bt3
         out[tz] += weight * (vr0 * bv0 + vr1 * bv1 + vr2 * bv2 + vr3 * bv3)
-    # unbalance: centrifugal force and the torque of its weight
+        s = xq[c0] * bt0 + xq[c1] * bt1 + xq[c2] * bt2 + xq[c3] * bt3
+        kin += wz * s
+        momentum += s
+    # unbalance: centrifugal force and the torque of its weight; T ∋ θ̇z m e (−sin θ u̇ + cos θ v̇)
     g = drive[7]
     for k in range(unb.shape[0]):
-        node = int(unb[k, 0])
-        mu, e, ph = unb[k, 1], unb[k, 2], unb[k, 3]
-        iu, iv, it = 6 * node, 6 * node + 1, 6 * node + 5
-        th = phi + ph + (xq[it] if it != im else 0.0)
-        s = np.sin(th)
-        c = np.cos(th)
-        w = vq[it] + (phid if it != im else 0.0)
-        me = mu * e
-        out[_u(iu)] -= weight * me * w * w * c
-        out[_u(iv)] -= weight * me * w * w * s
-        out[_u(it)] += weight * mu * g * e * c
-        pot += mu * g * e * s
-    torque, _ = source_torque(t, phid, drive, tab_x, tab_y)
-    out[im] -= weight * torque
-    ld = int(drive[4])
-    il = 6 * ld + 5
-    tl, _ = load_torque(vq[il] + (phid if il != im else 0.0), drive)
-    out[il] += weight * tl
-    return torque, power, strain, pot
+        iu, iv, it, me, s, c = _unbalance_at(unb, k, xq, phi, im)
+        w = vp[it]
+        out[iu] -= weight * me * w * w * c
+        out[iv] -= weight * me * w * w * s
+        out[it] += weight * me * g * c
+        pot += me * g * s
+        cross = me * (c * vq[iv] - s * vq[iu])
+        kin += w * cross
+        momentum += cross
+    torque = _drive_forces(t, vq, phid, im, drive, tab_x, tab_y, weight, out)
+    return torque, power, strain, pot, kin, momentum
 
 
-@nb.njit(cache=True)
-def hht_inertia(xq, x_old, alpha, aq, model, ap, out):
-    """out += M(q_α) a: the acceleration terms of the inertia (M0 a, the gyroscopic and unbalance
-    mass terms) at the configuration q_α = (1 + α) q − α q_old, for state accelerations aq.
+@nb.njit(cache=True, fastmath={'contract'})
+def hht_residual(t, xq, vq, x_old, alpha, aq, model, xs, vs, ap, fprev, out):
+    """out = fprev + M(q_α) a + (1 + α)(h(q, v) + f(t, q, v)): the HHT-α residual of a Newton iterate,
+    the mass terms at q_α = (1 + α) q − α q_old, every other force at q, in one pass per term.
 
-    The same forces as `inertial_forces(wa=1, wv=0)` at q_α, in one pass; fills ap with the
-    physical accelerations."""
+    The same as `inertial_forces(wa=1, wv=0)` at q_α plus (1 + α) × `hht_forces`; the M0, K and C
+    products share one row loop and the gyroscopic blocks one visit. Fills xs, vs with the twist
+    coordinates and ap with the physical accelerations; returns the source torque [N·m]."""
     M0, K, C, kl, g_rows, g_cols, g_tz, g_b, f_grav, unb, drive, tab_x, tab_y, tab_z, tors, sp_ptr, sp_idx, sp_val = model
     n = xq.shape[0]
-    m = int(drive[1])
-    im = 6 * m + 5
-    phidd = aq[im]
+    im = 6 * int(drive[1]) + 5
     opa = 1.0 + alpha
+    phi, phid = twist_coordinates(xq, vq, im, xs, vs)
+    phidd = aq[im]
     # M0 ap, ap the physical accelerations (φ̈ added to every θz but the motor node's)
     for i in range(n):
         ap[i] = aq[i]
@@ -725,47 +734,58 @@ def hht_inertia(xq, x_old, alpha, aq, model, ap, out):
         if i != im:
             ap[i] += phidd
     for i in range(n):
-        s = 0.0
+        sm = 0.0
+        sc = 0.0
+        sk = 0.0
         for k in range(sp_ptr[i], sp_ptr[i + 1]):
-            s += sp_val[0, k] * ap[sp_idx[k]]
-        out[i] += s
+            j = sp_idx[k]
+            sm += sp_val[0, k] * ap[j]
+            sc += sp_val[2, k] * vs[j]
+            sk += sp_val[1, k] * xs[j]
+        out[i] = fprev[i] + sm + opa * (sc + sk - f_grav[i])
+    torsion_forces(xs, vs, tors, out, opa)
+    # gyroscopic blocks: the mass terms ω̇z (B δ_α)_rows and δ̈_rowsᵀ B δ_α on θz at q_α, the velocity
+    # terms of `hht_forces` at q
     for b in range(g_rows.shape[0]):
         tz = _u(g_tz[b])
+        wz = vq[tz] + (phid if tz != im else 0.0)
         az = aq[tz] + (phidd if tz != im else 0.0)
-        r0, r1, r2, r3 = _u(g_rows[b, 0]), _u(g_rows[b, 1]), _u(g_rows[b, 2]), _u(g_rows[b, 3])
-        c0, c1, c2, c3 = _u(g_cols[b, 0]), _u(g_cols[b, 1]), _u(g_cols[b, 2]), _u(g_cols[b, 3])
+        r0, r1, r2, r3, c0, c1, c2, c3 = _block_dofs(g_rows, g_cols, b)
+        vr0, vr1, vr2, vr3 = vq[r0], vq[r1], vq[r2], vq[r3]
         # the columns are lateral DOFs: state and physical coordinates agree
-        xc0 = opa * xq[c0] - alpha * x_old[c0]
-        xc1 = opa * xq[c1] - alpha * x_old[c1]
-        xc2 = opa * xq[c2] - alpha * x_old[c2]
-        xc3 = opa * xq[c3] - alpha * x_old[c3]
-        bd0 = g_b[b, 0, 0] * xc0 + g_b[b, 0, 1] * xc1 + g_b[b, 0, 2] * xc2 + g_b[b, 0, 3] * xc3
-        bd1 = g_b[b, 1, 0] * xc0 + g_b[b, 1, 1] * xc1 + g_b[b, 1, 2] * xc2 + g_b[b, 1, 3] * xc3
-        bd2 = g_b[b, 2, 0] * xc0 + g_b[b, 2, 1] * xc1 + g_b[b, 2, 2] * xc2 + g_b[b, 2, 3] * xc3
-        bd3 = g_b[b, 3, 0] * xc0 + g_b[b, 3, 1] * xc1 + g_b[b, 3, 2] * xc2 + g_b[b, 3, 3] * xc3
-        out[r0] += az * bd0
-        out[r1] += az * bd1
-        out[r2] += az * bd2
-        out[r3] += az * bd3
-        out[tz] += aq[r0] * bd0 + aq[r1] * bd1 + aq[r2] * bd2 + aq[r3] * bd3
+        bd0, bd1, bd2, bd3 = _block_times(g_b, b, opa * xq[c0] - alpha * x_old[c0], opa * xq[c1] - alpha * x_old[c1],
+                                          opa * xq[c2] - alpha * x_old[c2], opa * xq[c3] - alpha * x_old[c3])
+        bv0, bv1, bv2, bv3 = _block_times(g_b, b, vq[c0], vq[c1], vq[c2], vq[c3])
+        bt0, bt1, bt2, bt3 = _block_transposed_times(g_b, b, vr0, vr1, vr2, vr3)
+        ww = opa * wz
+        out[r0] += az * bd0 + ww * bv0
+        out[r1] += az * bd1 + ww * bv1
+        out[r2] += az * bd2 + ww * bv2
+        out[r3] += az * bd3 + ww * bv3
+        out[c0] -= ww * bt0
+        out[c1] -= ww * bt1
+        out[c2] -= ww * bt2
+        out[c3] -= ww * bt3
+        out[tz] += (aq[r0] * bd0 + aq[r1] * bd1 + aq[r2] * bd2 + aq[r3] * bd3
+                    + opa * (vr0 * bv0 + vr1 * bv1 + vr2 * bv2 + vr3 * bv3))
+    # unbalance: its mass terms at q_α; centrifugal force and the torque of its weight at q
+    g = drive[7]
     phi_a = opa * xq[im] - alpha * x_old[im]
     for k in range(unb.shape[0]):
-        node = int(unb[k, 0])
-        mu, e, ph = unb[k, 1], unb[k, 2], unb[k, 3]
-        iu, iv, it = 6 * node, 6 * node + 1, 6 * node + 5
-        th = phi_a + ph + ((opa * xq[it] - alpha * x_old[it]) if it != im else 0.0)
-        s = np.sin(th)
-        c = np.cos(th)
+        iu, iv, it, me, s, c = _unbalance_at(unb, k, xq, phi, im)
+        th_a = phi_a + unb[k, 3] + ((opa * xq[it] - alpha * x_old[it]) if it != im else 0.0)
+        sa = np.sin(th_a)
+        ca = np.cos(th_a)
+        w = vq[it] + (phid if it != im else 0.0)
         a = aq[it] + (phidd if it != im else 0.0)
-        me = mu * e
-        out[iu] -= me * a * s
-        out[iv] += me * a * c
-        out[it] -= me * (aq[iu] * s - aq[iv] * c)
-
+        out[iu] += -me * a * sa - opa * me * w * w * c
+        out[iv] += me * a * ca - opa * me * w * w * s
+        out[it] += opa * me * g * c - me * (aq[iu] * sa - aq[iv] * ca)
+    return _drive_forces(t, vq, phid, im, drive, tab_x, tab_y, opa, out)
 
 # --------------------------------------------------------------------------------------------------
 # HHT-α
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath={'contract'})
 def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_iter, jac_every_iter,
             refactor_every, save_every, step_count, save_index, out_x, out_v, out_torque, out_energy, out_time,
             acc_work, fprev, torque_prev, rate_age_max=8, rate_safety=100.0):
@@ -873,10 +893,7 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
             # dependent mass terms at q_{n+1+α} = (1 + α) q_{n+1} − α q_n; every other force, the
             # velocity-dependent gyroscopic and centrifugal ones included, weighted (1 + α) at t_{n+1}
             # and −α at t_n (with both, HHT keeps its second order on the non-linear model)
-            for i in range(n):
-                res[i] = fprev[i]
-            hht_inertia(xn, x, alpha, anew, model, ap, res)
-            torque, _, _, _ = hht_forces(t1, xn, vn, model, xs, vs, opa, res)
+            torque = hht_residual(t1, xn, vn, x, alpha, anew, model, xs, vs, ap, fprev, res)
             if prescribed:
                 # the torque the ideal source must supply: the residual of its own equation
                 torque = res[im] / opa
@@ -907,14 +924,16 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
             factor_solve(f_ptr, f_idx, f_val, f_dinv, res)
             to_state_increment(res, m)
             err = 0.0
+            poison = 0.0   # NaN when a correction is not finite: one test after the (vectorised) loop
             for i in range(n):
                 da = res[i]
-                if not np.isfinite(da):
-                    return NOT_FINITE, t, step_count, save_index, total_iter
+                poison += 0.0 * da
                 anew[i] += da
                 xn[i] += bh2 * da
                 vn[i] += gamma * h * da
                 err = max(err, abs(bh2 * da) / (newton_tol + newton_rtol * min(abs(xn[i]), vx * abs(vn[i]))))
+            if poison != 0.0 or not np.isfinite(err):
+                return NOT_FINITE, t, step_count, save_index, total_iter
             done = err <= 1.0
             if it > 0:
                 rate = err / err_prev if err_prev > 0.0 else 0.0
@@ -940,17 +959,16 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
         if not converged:
             return NEWTON_FAILED, t, step_count, save_index, total_iter
         # accept the step
-        for i in range(n):
-            a_prev3[i] = a_prev2[i]
-            a_prev2[i] = a_prev[i]
-            a_prev[i] = a[i]
-            x[i] = xn[i]
-            v[i] = vn[i]
-            a[i] = anew[i]
-            stat[i] = 0.0
+        # the oldest acceleration's array takes the newest (a rotation of references, not copies)
+        a_prev3, a_prev2, a_prev = a_prev2, a_prev, a_prev3
+        a_prev[:] = a
+        x[:] = xn
+        v[:] = vn
+        a[:] = anew
+        stat[:] = 0.0
         nhist = min(nhist + 1, 3)
         age += 1
-        tq, p_diss1, strain, pot = hht_forces(t1, x, v, model, xs, vs, 1.0, stat)
+        tq, p_diss1, strain, pot, kin, momentum = hht_forces(t1, x, v, model, xs, vs, vp, 1.0, stat)
         if prescribed:
             stat[im] -= torque   # the ideal source's torque acts as a source torque
         else:
@@ -967,8 +985,7 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
         t = t1
         step_count += 1
         if step_count % save_every == 0 and save_index < nsave:
-            # the static energies came with the accepted state's forces above
-            kin, momentum = kinetic_energy(x, v, model, vp)
+            # the energies came with the accepted state's forces above
             out_time[save_index] = t
             out_x[save_index, :] = x
             out_v[save_index, :] = v
