@@ -788,7 +788,7 @@ def hht_residual(t, xq, vq, x_old, alpha, aq, model, xs, vs, ap, fprev, out):
 @nb.njit(cache=True, fastmath={'contract'})
 def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_iter, jac_every_iter,
             refactor_every, save_every, step_count, save_index, out_x, out_v, out_torque, out_energy, out_time,
-            acc_work, fprev, torque_prev, rate_age_max=8, rate_safety=100.0):
+            acc_work, fprev, torque_prev, rate_age_max=8, rate_safety=10.0):
     """Integrate from t to t_stop with fixed steps dt (HHT-α, Newton on the full residual).
 
     The iteration matrix is factored at the first step of the call, every `refactor_every` steps and
