@@ -101,11 +101,12 @@ def db(ratio):
 
 
 @functools.lru_cache(maxsize=None)
-def _steady(rpm, t_end, keep, **kw):
+def _steady(rpm, t_end, keep, newton_tol=None, **kw):
     rotor = small_rotor(**kw)
     fu = rpm / 60.0
     save_dt = 1.0 / (SAMPLES_PER_REV * fu)
-    ds = rl.run_up(rotor, t_end, method=rl.HHT(alpha=-0.05, dt=save_dt / 4), save_dt=save_dt,
+    tol = {} if newton_tol is None else dict(newton_tol=newton_tol)
+    ds = rl.run_up(rotor, t_end, method=rl.HHT(alpha=-0.05, dt=save_dt / 4, **tol), save_dt=save_dt,
                    source=rl.PrescribedSpeed.constant(rpm, t_end), progress=False)
     assert ds.element_kind.values[0] == "coupling"
     revs = int(round(keep * fu))
@@ -116,9 +117,10 @@ def _steady(rpm, t_end, keep, **kw):
                 displacement=tail.displacement.values)
 
 
-def steady(rpm, t_end=1.0, keep=0.5, **kw):
-    """Last `keep` s (whole revolutions) of a constant-speed run: the coupling twists and displacements."""
-    return _steady(rpm, t_end, keep, **kw)
+def steady(rpm, t_end=1.0, keep=0.5, newton_tol=None, **kw):
+    """Last `keep` s (whole revolutions) of a constant-speed run: the coupling twists and displacements
+    (HHT's default Newton tolerance unless `newton_tol` [m, rad] is given)."""
+    return _steady(rpm, t_end, keep, newton_tol, **kw)
 
 
 def harmonics(case, kind, orders=(1, 2, 3, 4, 5)):
@@ -221,15 +223,22 @@ def test_cardan_trap_overhung_tilting_disk():
 def test_2fu_and_4fu_scale_with_unbalance_powers():
     """Anisotropic bearings, 6000 rpm (just above the first critical speed, 96 Hz), large unbalance:
     doubling m_u multiplies 2fu by 4 (∝ m_u²) and 4fu by 16 (∝ m_u⁴, the third-order cascade),
-    4fu standing ≥ 40 dB above the odd orders and the noise."""
-    one, two = steady(6000.0, kyy_factor=2.0, mu=2.0e-3), steady(6000.0, kyy_factor=2.0, mu=4.0e-3)
+    4fu standing ≥ 40 dB above the odd orders and the noise.
+
+    4fu is 2e-16 rad here, a thousandth of HHT's default absolute Newton tolerance (1e-13 rad): at
+    that tolerance what the iterations leave (~1e-15 rad, depending on the matrix's age and when a
+    first correction is accepted) is of its size. Hence newton_tol = 1e-20 (the relative part
+    then rules, 1e-12 of each DOF): 4fu = 2.573e-16 and 4.118e-15 rad, ratio 16.00, whatever the
+    iteration matrix's age (16 or 64) or the first-correction rule (rate_safety 10 or inf)."""
+    tight = dict(kyy_factor=2.0, newton_tol=1e-20)
+    one, two = steady(6000.0, mu=2.0e-3, **tight), steady(6000.0, mu=4.0e-3, **tight)
     for kind in TWISTS:
         h1, h2 = harmonics(one, kind), harmonics(two, kind)
         for case, h in ((one, h1), (two, h2)):
             floor = max(h[1], h[3], h[5], noise_amplitude(case[kind], case["revs"]))
             assert db(h[4] / floor) >= 40.0, (kind, h, floor)
-        assert h2[2] / h1[2] == pytest.approx(4.0, rel=0.15), (kind, h1[2], h2[2])
-        assert 8.0 <= h2[4] / h1[4] <= 32.0, (kind, h1[4], h2[4])
+        assert h2[2] / h1[2] == pytest.approx(4.0, rel=0.01), (kind, h1[2], h2[2])
+        assert h2[4] / h1[4] == pytest.approx(16.0, rel=0.01), (kind, h1[4], h2[4])
 
 
 # ------------------------------------------------------------------------------------------------

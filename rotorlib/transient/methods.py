@@ -32,15 +32,16 @@ class HHT:
     min(|x_i|, βh/γ |v_i|) [m, rad] (estimated from the contraction rate; the relative part is what
     lets the motor angle, ~1e4 rad after a run-up, converge in double precision, and its velocity
     form keeps the motor speed converging relatively too). The iteration matrix is refactored every
-    `refactor_every` steps (16) and after a step that needed more than 3 iterations (modified Newton).
-    A step may stop after its first correction when a contraction rate measured at an earlier step
-    with the same matrix, scaled by the matrix's age and by `rate_safety` (10: the estimated remaining
-    error is then ≤ 1/10 of the tolerance), says the remaining error is below the tolerance;
-    `rate_safety = inf` always iterates at least twice. rate_safety was 100 until session 5: 10 saves
-    the second iteration of 12 % of the steps on ROSS's rotor_example (1.345 → 1.191 per step) and
-    keeps 4fu of the torsion-lines test 55 dB clear of its floor (61 dB with 100). An older matrix
-    (refactor_every 20–64) was cheaper still but lets sub-tolerance Newton errors (~1e-14 rad) swamp
-    that test's 2e-16 rad 4fu line (benchmarks/README.md, session 5).
+    `refactor_every` steps (64) and after a step that needed more than 3 iterations (modified Newton).
+    A step may stop after its first correction when a contraction rate measured at an earlier step,
+    scaled by the matrix's age and by `rate_safety` (10: the estimated remaining error is then ≤ 1/10
+    of the tolerance), says the remaining error is below the tolerance; `rate_safety = inf` always
+    iterates at least twice. Until session 5 the defaults were 16 and 100 (and a refactor forgot the
+    rate): on ROSS's rotor_example 1.345 iterations per step then, 1.13 now, 0.69× the time per step;
+    a 12 s run-up of the paper rotor moves by 2e-8 of its speed. What the iterations leave stays below
+    the tolerance either way, but its size below it depends on these settings: a signal far below
+    newton_tol (a 2e-16 rad twist line against 1e-13) wants a smaller newton_tol, not luck
+    (tests/test_torsion_lines.py).
     """
 
     alpha: float = -0.05
@@ -51,7 +52,7 @@ class HHT:
     newton_rtol: float = 1e-12
     max_iterations: int = 10
     jacobian_every_iteration: bool = False
-    refactor_every: int = 16
+    refactor_every: int = 64
     rate_safety: float = 10.0
 
     def __post_init__(self):
