@@ -788,7 +788,7 @@ def hht_residual(t, xq, vq, x_old, alpha, aq, model, xs, vs, ap, fprev, out):
 @nb.njit(cache=True, fastmath={'contract'})
 def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_iter, jac_every_iter,
             refactor_every, save_every, step_count, save_index, out_x, out_v, out_torque, out_energy, out_time,
-            acc_work, fprev, torque_prev, rate_age_max=8, rate_safety=10.0):
+            acc_work, fprev, torque_prev, rate_age_max=64, rate_safety=10.0):
     """Integrate from t to t_stop with fixed steps dt (HHT-α, Newton on the full residual).
 
     The iteration matrix is factored at the first step of the call, every `refactor_every` steps and
@@ -804,7 +804,9 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
     matrix's age (at least one step) and to the size of the correction, and by a safety factor
     `rate_safety` (a step whose estimate does not allow it simply iterates again, and measures). The
     rate per step of age carries over a refactor: the steps right after one need not iterate twice
-    only to measure it (1.19 → 1.07 iterations per step on ROSS's rotor_example).
+    only to measure it (1.19 → 1.07 iterations per step on ROSS's rotor_example). run_up passes
+    rate_age_max = refactor_every: with 8, every 9th step of a smooth run iterated twice only to
+    measure the rate again (1.126 → 1.001 iterations per step there).
     Saves every `save_every` steps (counted by step_count) into the out_* arrays at save_index.
     Returns (status, t, step_count, save_index, iterations); acc_work = [input work, dissipated],
     fprev = α-part of the previous step's forces, torque_prev = [source torque of the last step]."""
