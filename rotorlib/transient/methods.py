@@ -37,12 +37,11 @@ class HHT:
     scaled by the matrix's age and by `rate_safety` (10: the estimated remaining error is then ≤ 1/10
     of the tolerance), says the remaining error is below the tolerance; `rate_safety = inf` always
     iterates at least twice. Until session 5 the defaults were 16 and 100 (and a refactor forgot the
-    rate, and it was remeasured every 9 steps): on ROSS's rotor_example 1.345 iterations per step
-    then, 1.001 now, 0.66× the time per step;
-    a 12 s run-up of the paper rotor moves by 2e-8 of its speed. What the iterations leave stays below
-    the tolerance either way, but its size below it depends on these settings: a signal far below
-    newton_tol (a 2e-16 rad twist line against 1e-13) wants a smaller newton_tol, not luck
-    (tests/test_torsion_lines.py).
+    rate, which was measured again every 9 steps): on ROSS's rotor_example 1.345 iterations per
+    step then, 1.001 now, 0.65× the time per step; a 12 s run-up of the paper rotor moves by 2e-8
+    of its speed. What the iterations leave stays below the tolerance either way, but its size below
+    it depends on these settings: a signal far below newton_tol (a 2e-16 rad twist line against
+    1e-13) wants a smaller newton_tol, not luck (tests/test_torsion_lines.py).
     """
 
     alpha: float = -0.05
