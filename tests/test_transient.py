@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -495,3 +497,20 @@ def test_hht_first_correction_acceptance_changes_nothing_but_the_iterations():
     assert np.max(np.abs(twist)) <= 1e-11 and np.max(np.abs(full.torsion.values)) > 1e-10
     with pytest.raises(ValueError, match="rate_safety"):
         rl.HHT(rate_safety=0.5)
+
+
+def test_run_up_result_does_not_import_dask_array():
+    """A fresh process's import rotorlib + first run_up leaves dask.array unimported: xarray probes
+    every array it is given for a dask array, which imports dask.array (~0.5 s of the start-up); the
+    result is built from NumPy-backed Variables that skip the probe. The dataset is checked whole."""
+    code = (
+        "import sys, warnings; warnings.simplefilter('ignore'); import numpy as np; import rotorlib as rl\n"
+        f"rotor = rl.load_rotor({str(ROOT / 'data' / 'rotors' / 'two_disk.toml')!r})\n"
+        "ds = rl.run_up(rotor, 0.002, progress=False)\n"
+        "assert 'dask.array' not in sys.modules, 'dask.array was imported'\n"
+        "assert ds.displacement.dims == ('time', 'node', 'dof') and ds.dof.values.tolist()[:2] == ['u', 'v']\n"
+        "assert ds.element_kind.values.tolist() == [e.kind for e in rotor.elements] != []\n"
+        "assert np.isfinite(ds.energy_residual.values).all() and ds.time.attrs['units'] == 's'\n"
+        "print('ok')\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-2000:]
