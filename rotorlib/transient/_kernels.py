@@ -788,7 +788,7 @@ def hht_residual(t, xq, vq, x_old, alpha, aq, model, xs, vs, ap, fprev, out):
 @nb.njit(cache=True, fastmath={'contract'})
 def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_iter, jac_every_iter,
             refactor_every, save_every, step_count, save_index, out_x, out_v, out_torque, out_energy, out_time,
-            acc_work, fprev, torque_prev, rate_age_max=64, rate_safety=10.0):
+            acc_work, fprev, torque_prev, rate_safety=10.0):
     """Integrate from t to t_stop with fixed steps dt (HHT-α, Newton on the full residual).
 
     The iteration matrix is factored at the first step of the call, every `refactor_every` steps and
@@ -799,14 +799,14 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
     keeps the motor's speed, a free integral of its angle, converging relatively, not only its
     ~1e4 rad angle. The step is accepted when the remaining error is ≤ 1: err ≤ 1, or the
     contraction rate θ times the last correction, θ/(1 − θ) err ≤ 1 (Hairer & Wanner, Radau5), with
-    θ measured at this step's second iteration, or, on the first, measured at an earlier step (with a
-    matrix at least one step old), at most `rate_age_max` steps ago, grown in proportion to the
-    matrix's age (at least one step) and to the size of the correction, and by a safety factor
-    `rate_safety` (a step whose estimate does not allow it simply iterates again, and measures). The
-    rate per step of age carries over a refactor: the steps right after one need not iterate twice
-    only to measure it (1.19 → 1.07 iterations per step on ROSS's rotor_example). run_up passes
-    rate_age_max = refactor_every: with 8, every 9th step of a smooth run iterated twice only to
-    measure the rate again (1.126 → 1.001 iterations per step there).
+    θ measured at this step's second iteration, or, on the first, the last θ measured at an earlier
+    step (with a matrix at least one step old), grown in proportion to the matrix's age (at least one
+    step) and to the size of the correction, and by a safety factor `rate_safety` (a step whose
+    estimate does not allow it simply iterates again, and measures). The rate per step of age
+    carries over a refactor: the steps right after one need not iterate twice only to measure it
+    (1.19 → 1.07 iterations per step on ROSS's rotor_example). It does not expire either: a limit of
+    8 steps since the measurement made every 9th step of a smooth run iterate twice only to measure
+    it again (1.126 → 1.001 iterations per step there); the growth with the age bounds its use.
     Saves every `save_every` steps (counted by step_count) into the out_* arrays at save_index.
     Returns (status, t, step_count, save_index, iterations); acc_work = [input work, dissipated],
     fprev = α-part of the previous step's forces, torque_prev = [source torque of the last step]."""
@@ -853,7 +853,6 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
     rate_meas = 0.0
     rate_age = 1
     rate_err = 1.0
-    rate_since = 0       # steps since the rate was measured
     bh2 = beta * dt * dt
     vx = beta * dt / gamma
     # powers at the start of the step, for the trapezoidal work and dissipation integrals
@@ -886,10 +885,9 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
             anew[im] = pacc
         refactor = not factored or last_iters > 3 or age >= refactor_every
         if refactor:
-            age = 0
             # the last matrix's rate per step of age carries over (its clock restarts): a fresh
             # matrix's own error, Newton's quadratic term, is below that of one step of age
-            rate_since = 0
+            age = 0
         converged = False
         torque = 0.0
         err_prev = 0.0
@@ -951,10 +949,9 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
                     rate_age = age
                     rate_err = err_prev
                     rate_known = True
-                    rate_since = 0
                 if rate < 1.0:
                     done = done or rate / (1.0 - rate) * err <= 1.0
-            elif rate_known and rate_since <= rate_age_max:
+            elif rate_known:
                 # the staleness grows with the matrix's age, Newton's own term with the correction
                 est = rate_safety * rate_meas * (max(age, 1) / rate_age) * max(1.0, err / rate_err)
                 if est < 0.5:
@@ -976,7 +973,6 @@ def hht_run(model, x, v, a, t, t_stop, dt, alpha, newton_tol, newton_rtol, max_i
         stat[:] = 0.0
         nhist = min(nhist + 1, 3)
         age += 1
-        rate_since += 1
         tq, p_diss1, strain, pot, kin, momentum = hht_forces(t1, x, v, model, xs, vs, vp, 1.0, stat)
         if prescribed:
             stat[im] -= torque   # the ideal source's torque acts as a source torque

@@ -356,7 +356,7 @@ def run_up(rotor: Rotor, t_end: float, *, method: Method = HHT(), source: Source
                     model, x, v, a, t, t_stop, dt, method.alpha, method.newton_tol, method.newton_rtol,
                     method.max_iterations,
                     method.jacobian_every_iteration, method.refactor_every, save_every, steps, save_index, out_x, out_v, out_torque,
-                    out_energy, out_time, acc_work, fprev, torque_prev, method.refactor_every, method.rate_safety)
+                    out_energy, out_time, acc_work, fprev, torque_prev, method.rate_safety)
                 iterations += it
             else:
                 status, t, h, next_save, save_index = K.rk_run(
