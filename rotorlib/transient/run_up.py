@@ -470,36 +470,36 @@ def _dataset(rotor, method, source, time, xq, vq, torque, energy, dt, save_dt, t
     corrected = torsion + 0.5 * (tx[:, right] - tx[:, left]) * (ty[:, left] + ty[:, right])
     e0 = energy[0, :3].sum() if ns else 0.0
     residual = energy[:, 0] + energy[:, 1] + energy[:, 2] + energy[:, 3] - e0 - energy[:, 4]
-    v = _variable
+    var = _variable
     ds = xr.Dataset(
         data_vars=dict(
-            displacement=v(("time", "node", "dof"), disp,
-                           {"units": "m or rad", "description": "u, v, w [m], θx, θy [rad], θz: twist relative "
-                                                                "to the motor node [rad]"}),
-            angle=v(("time",), angle, {"units": "rad", "description": "whole rotation of the motor node"}),
-            speed_rpm=v(("time",), speed / RPM, {"units": "rpm", "description": "speed of the motor node"}),
-            angular_velocity=v(("time", "node"), angvel, {"units": "rad/s"}),
-            motor_torque=v(("time",), torque, {"units": "N m", "description": "torque of the source"}),
-            torsion=v(("time", "element"), torsion,
-                      {"units": "rad", "definition": "plain: theta_z(right node) - theta_z(left node)"}),
-            torsion_corrected=v(("time", "element"), corrected,
-                                {"units": "rad", "definition": "theta_z2 - theta_z1 + 0.5 (theta_x2 - theta_x1) "
-                                                               "(theta_y1 + theta_y2) (physics.md section 3)"}),
-            kinetic_energy=v(("time",), energy[:, 0], {"units": "J"}),
-            strain_energy=v(("time",), energy[:, 1], {"units": "J", "description": "shaft, couplings, bearings"}),
-            potential_energy=v(("time",), energy[:, 2], {"units": "J", "description": "weight"}),
-            dissipated_energy=v(("time",), energy[:, 3], {"units": "J"}),
-            input_work=v(("time",), energy[:, 4], {"units": "J", "description": "work of the source and load torques"}),
-            angular_momentum=v(("time",), energy[:, 5],
-                               {"units": "kg m2/s", "description": "momentum conjugate to the rotation: "
-                                                                  "sum of dT/d(theta_z dot) over the nodes"}),
-            energy_residual=v(("time",), residual,
-                              {"units": "J", "description": "T + U + V + D - (T0 + U0 + V0) - W: numerical"}),
+            displacement=var(("time", "node", "dof"), disp,
+                             {"units": "m or rad", "description": "u, v, w [m], θx, θy [rad], θz: twist relative "
+                                                                  "to the motor node [rad]"}),
+            angle=var(("time",), angle, {"units": "rad", "description": "whole rotation of the motor node"}),
+            speed_rpm=var(("time",), speed / RPM, {"units": "rpm", "description": "speed of the motor node"}),
+            angular_velocity=var(("time", "node"), angvel, {"units": "rad/s"}),
+            motor_torque=var(("time",), torque, {"units": "N m", "description": "torque of the source"}),
+            torsion=var(("time", "element"), torsion,
+                        {"units": "rad", "definition": "plain: theta_z(right node) - theta_z(left node)"}),
+            torsion_corrected=var(("time", "element"), corrected,
+                                  {"units": "rad", "definition": "theta_z2 - theta_z1 + 0.5 (theta_x2 - theta_x1) "
+                                                                 "(theta_y1 + theta_y2) (physics.md section 3)"}),
+            kinetic_energy=var(("time",), energy[:, 0], {"units": "J"}),
+            strain_energy=var(("time",), energy[:, 1], {"units": "J", "description": "shaft, couplings, bearings"}),
+            potential_energy=var(("time",), energy[:, 2], {"units": "J", "description": "weight"}),
+            dissipated_energy=var(("time",), energy[:, 3], {"units": "J"}),
+            input_work=var(("time",), energy[:, 4], {"units": "J", "description": "work of the source and load torques"}),
+            angular_momentum=var(("time",), energy[:, 5],
+                                 {"units": "kg m2/s", "description": "momentum conjugate to the rotation: "
+                                                                    "sum of dT/d(theta_z dot) over the nodes"}),
+            energy_residual=var(("time",), residual,
+                                {"units": "J", "description": "T + U + V + D - (T0 + U0 + V0) - W: numerical"}),
         ),
-        coords=dict(time=v("time", time, {"units": "s"}), node=v("node", np.arange(nn)), dof=v("dof", list(DOFS)),
-                    element=v("element", np.arange(len(elems))),
-                    element_kind=v("element", [e.kind for e in elems]),
-                    node_z=v("node", rotor.node_z, {"units": "m"})),
+        coords=dict(time=var("time", time, {"units": "s"}), node=var("node", np.arange(nn)), dof=var("dof", list(DOFS)),
+                    element=var("element", np.arange(len(elems))),
+                    element_kind=var("element", [e.kind for e in elems]),
+                    node_z=var("node", rotor.node_z, {"units": "m"})),
     )
     if isinstance(source, Motor):
         src = {"kind": "motor", **{k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(source).items()}}
